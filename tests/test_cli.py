@@ -1,0 +1,16 @@
+"""The `hermes` console script collects every package's subcommands."""
+
+from __future__ import annotations
+
+import hermes_cli
+
+
+def test_help_lists_commands(capsys):
+    parser = hermes_cli.build_parser()
+    help_text = parser.format_help()
+    assert "COMMAND" in help_text
+
+
+def test_no_command_prints_help_and_fails(capsys):
+    assert hermes_cli.main([]) == 2
+    assert "usage: hermes" in capsys.readouterr().out

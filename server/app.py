@@ -1,0 +1,103 @@
+"""The dispatch server's application factory."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from collections.abc import AsyncIterator, Callable
+from contextlib import asynccontextmanager
+from datetime import UTC, datetime
+
+from fastapi import FastAPI
+from sqlalchemy import event
+from starlette.concurrency import run_in_threadpool
+
+from server import errors
+from server.db import make_engine, make_session_factory
+from server.routes import deliveries, maps, robots, session, stream
+from server.services import fleet
+from server.services.errors import NotFound
+from server.services.events import take_outbox
+from server.services.maps import MapCache
+from server.settings import Settings, get_settings
+from server.stream import EventBus
+
+log = logging.getLogger("hermes.server")
+Clock = Callable[[], datetime]
+
+
+def utc_now() -> datetime:
+    """The wall clock, in UTC."""
+    return datetime.now(UTC)
+
+
+def create_app(settings: Settings | None = None, *, clock: Clock | None = None) -> FastAPI:
+    """Builds the app; the database is opened by the lifespan, not here."""
+    app = FastAPI(
+        title="Hermes dispatch server",
+        version="1.0",
+        lifespan=lifespan,
+        description="Campus mail robots: deliveries, trips, navigation, live stream.",
+    )
+    app.state.settings = settings or get_settings()
+    app.state.clock = clock or utc_now
+    errors.install(app)
+    for module in (robots, deliveries, maps, session, stream):
+        app.include_router(module.router, prefix="/api/v1")
+    return app
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    """Opens the engine, session factory and event bus; runs the sweep; closes them at the end."""
+    settings: Settings = app.state.settings
+    engine = make_engine(
+        settings.database_url,
+        pool_size=settings.db_pool_size,
+        busy_timeout_ms=settings.sqlite_busy_timeout_ms,
+    )
+    app.state.engine, app.state.bus = engine, EventBus()
+    app.state.session_factory = _session_factory(engine, app.state.bus)
+    app.state.map_cache = MapCache()
+    app.state.bus.bind(asyncio.get_running_loop())
+    task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
+    try:
+        yield
+    finally:
+        if task is not None:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+        app.state.bus.close()
+        engine.dispose()
+
+
+def _session_factory(engine, bus: EventBus):
+    """Sessions whose committed changes go out on the bus, and whose rolled-back ones do not."""
+    factory = make_session_factory(engine)
+    event.listen(factory, "after_commit", lambda s: bus.publish(take_outbox(s)))
+    event.listen(factory, "after_rollback", take_outbox)
+    return factory
+
+
+def run_sweep(app: FastAPI) -> int:
+    """One pass of the offline and dwell checks, at the app's clock time."""
+    with app.state.session_factory() as db:
+        try:
+            view = app.state.map_cache.view(db)
+        except NotFound:
+            view = None
+        return fleet.sweep(
+            session=db, now=app.state.clock(), settings=app.state.settings, view=view
+        )
+
+
+async def _sweep_forever(app: FastAPI) -> None:
+    """Runs the sweep every `sweep_interval_s` of wall time."""
+    while True:
+        await asyncio.sleep(app.state.settings.sweep_interval_s)
+        try:
+            await run_in_threadpool(run_sweep, app)
+        except Exception:  # keep sweeping; the next pass retries
+            log.exception("sweep failed")

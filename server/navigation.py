@@ -1,0 +1,66 @@
+"""Navigation decisions: the turn table and the instruction at each beacon (pure functions)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from server.routing import Topology
+
+SIDES = ("north", "east", "south", "west")  # clockwise
+# Quarter turns clockwise from the entry side to the exit side -> the manoeuvre.
+_TURNS = {0: "u_turn", 1: "l_turn", 2: "forward", 3: "r_turn"}
+
+
+class NoRoute(Exception):
+    """No open route leads from where the robot is to where its leg goes."""
+
+
+def turn(entry_side: str, exit_side: str) -> str:
+    """The manoeuvre that enters a node from `entry_side` and leaves it by `exit_side`."""
+    steps = (SIDES.index(exit_side) - SIDES.index(entry_side)) % 4
+    return _TURNS[steps]
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The instruction at one beacon, the node after it, and the route it follows."""
+
+    instruction: str
+    next: str | None
+    route: list[str]
+
+
+def decide(
+    topology: Topology, *, beacon: str, previous: str | None, goal: str, route: list[str] | None
+) -> Decision:
+    """Decides what a robot at `beacon`, coming from `previous`, does to reach `goal`."""
+    if beacon == goal:
+        return Decision("dock", None, route or [goal])
+    if not route or beacon not in route[:-1]:
+        route = topology.route(beacon, goal)
+        if route is None:
+            raise NoRoute(f"no open route from {beacon} to {goal}")
+    index = route.index(beacon)
+    following = route[index + 1]
+    came_from = _came_from(topology, beacon, previous, route, index)
+    return Decision(_instruction(topology, beacon, came_from, following), following, route)
+
+
+def _came_from(
+    topology: Topology, beacon: str, previous: str | None, route: list[str], index: int
+) -> str | None:
+    """Where the robot entered `beacon` from: its previous beacon, else the route's node before."""
+    if previous is not None and topology.side_towards(beacon, previous) is not None:
+        return previous
+    return route[index - 1] if index > 0 else None
+
+
+def _instruction(topology: Topology, beacon: str, came_from: str | None, following: str) -> str:
+    """The turn-table manoeuvre, or `none` where there is no choice to make."""
+    if came_from is None:
+        return "none"  # leaving the dock the leg starts at: its tunnel is the only way out
+    if topology.degree.get(beacon, 0) <= 2 and came_from != following:
+        return "none"  # a bend or a straight: following the wall is the way
+    entry = topology.side_towards(beacon, came_from)
+    exit_ = topology.side_towards(beacon, following)
+    return turn(entry, exit_)

@@ -1,0 +1,1 @@
+"""HTTP routes: thin functions that parse, call one service, and shape the answer."""

@@ -1,0 +1,85 @@
+"""Mail requests: submit, read, and the staff's confirmations."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Request
+
+from server.db import SessionDep
+from server.deps import NowDep, SettingsDep, StaffDep, ViewDep
+from server.routes.common import ERRORS, sweep_on_read
+from server.schemas import DeliveryCreate, DeliveryRead, DeliveryStatus, EmptyBody, delivery_read
+from server.services import deliveries
+
+router = APIRouter(tags=["deliveries"], responses=ERRORS)
+
+
+@router.post("/deliveries", response_model=DeliveryRead, status_code=201)
+def submit(body: DeliveryCreate, _who: StaffDep, session: SessionDep, view: ViewDep, now: NowDep):
+    """Queues a delivery between two buildings joined by open tunnels."""
+    return delivery_read(deliveries.submit(session=session, request=body, view=view, now=now))
+
+
+@router.get("/deliveries", response_model=list[DeliveryRead])
+def list_deliveries(
+    request: Request,
+    _who: StaffDep,
+    session: SessionDep,
+    now: NowDep,
+    status: Annotated[DeliveryStatus | None, Query()] = None,
+):
+    """The deliveries (newest first), optionally of one status."""
+    sweep_on_read(request, session, now)
+    return [delivery_read(d) for d in deliveries.list_all(session=session, status=status)]
+
+
+@router.get("/deliveries/{delivery_id}", response_model=DeliveryRead)
+def get_delivery(
+    delivery_id: int, request: Request, _who: StaffDep, session: SessionDep, now: NowDep
+):
+    """One delivery with the time of each step."""
+    sweep_on_read(request, session, now)
+    return delivery_read(deliveries.get(session=session, delivery_id=delivery_id))
+
+
+@router.post("/deliveries/{delivery_id}/loaded", response_model=DeliveryRead)
+def loaded(
+    delivery_id: int,
+    _body: EmptyBody,
+    _who: StaffDep,
+    session: SessionDep,
+    view: ViewDep,
+    now: NowDep,
+    settings: SettingsDep,
+):
+    """The mail is aboard the robot at the pickup dock."""
+    return delivery_read(
+        deliveries.confirm_loaded(
+            session=session, delivery_id=delivery_id, now=now, settings=settings, view=view
+        )
+    )
+
+
+@router.post("/deliveries/{delivery_id}/received", response_model=DeliveryRead)
+def received(
+    delivery_id: int,
+    _body: EmptyBody,
+    _who: StaffDep,
+    session: SessionDep,
+    view: ViewDep,
+    now: NowDep,
+    settings: SettingsDep,
+):
+    """The recipient has taken the mail at the destination dock."""
+    return delivery_read(
+        deliveries.confirm_received(
+            session=session, delivery_id=delivery_id, now=now, settings=settings, view=view
+        )
+    )
+
+
+@router.post("/deliveries/{delivery_id}/cancel", response_model=DeliveryRead)
+def cancel(delivery_id: int, _body: EmptyBody, _who: StaffDep, session: SessionDep, now: NowDep):
+    """Cancels a delivery whose mail is not aboard yet."""
+    return delivery_read(deliveries.cancel(session=session, delivery_id=delivery_id, now=now))

@@ -1,0 +1,53 @@
+"""Signing staff in and out of the web pages."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request, Response
+
+from server.db import SessionDep
+from server.deps import SESSION_COOKIE, NowDep, SettingsDep, StaffDep
+from server.routes.common import ERRORS
+from server.schemas import Login, Principal
+from server.services import staff
+
+router = APIRouter(tags=["session"], responses=ERRORS)
+
+
+@router.post("/session", response_model=Principal)
+def sign_in(
+    body: Login, response: Response, session: SessionDep, now: NowDep, settings: SettingsDep
+):
+    """Checks the password and sets the session cookie."""
+    user, token = staff.sign_in(
+        session=session,
+        name=body.name,
+        password=body.password,
+        now=now,
+        ttl_s=settings.session_ttl_s,
+    )
+    response.set_cookie(
+        SESSION_COOKIE,
+        token,
+        httponly=True,
+        samesite="lax",
+        secure=settings.cookie_secure,
+        max_age=int(settings.session_ttl_s),
+    )
+    return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
+
+
+@router.get("/session", response_model=Principal)
+def whoami(who: StaffDep):
+    """Who is signed in (or whose API key this is)."""
+    return who
+
+
+@router.delete("/session", status_code=204)
+def sign_out(request: Request, response: Response, session: SessionDep):
+    """Ends the session and clears its cookie."""
+    token = request.cookies.get(SESSION_COOKIE)
+    if token:
+        staff.sign_out(session=session, token=token)
+    response.delete_cookie(SESSION_COOKIE)
+    response.status_code = 204
+    return response

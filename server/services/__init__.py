@@ -1,0 +1,1 @@
+"""Use cases of the dispatch server: keyword-only functions raising domain errors."""

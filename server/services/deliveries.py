@@ -1,0 +1,135 @@
+"""Mail requests: submitting, reading, and the staff's confirmations and cancellations."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session, selectinload
+
+from server.models import Delivery, Robot, Trip
+from server.schemas import DeliveryCreate
+from server.services import trips
+from server.services.errors import Conflict, Invalid, NotFound
+from server.services.maps import MapView
+from server.services.status import set_delivery_status
+from server.settings import Settings
+
+CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
+
+
+def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: datetime) -> Delivery:
+    """Validates a mail request (known buildings, an open route between them) and queues it."""
+    pickup = view.node_of(request.pickup, "pickup")
+    destination = view.node_of(request.destination, "destination")
+    if pickup == destination:
+        raise Invalid("pickup and destination are the same building", field="destination")
+    if view.topology.route(pickup, destination) is None:
+        raise Invalid(
+            f"no open tunnel route from {request.pickup} to {request.destination}",
+            field="destination",
+            code="no_route",
+        )
+    delivery = Delivery(
+        **request.model_dump(),
+        urgent=request.priority == "urgent",
+        status="queued",
+        created_at=now,
+        updated_at=now,
+    )
+    session.add(delivery)
+    session.flush()
+    set_delivery_status(session, delivery, "queued", now=now, source="staff")
+    session.commit()
+    return delivery
+
+
+def get(*, session: Session, delivery_id: int) -> Delivery:
+    """One delivery with its steps, or NotFound."""
+    delivery = session.get(Delivery, delivery_id, options=[selectinload(Delivery.steps)])
+    if delivery is None:
+        raise NotFound(f"no delivery {delivery_id}", field="delivery_id")
+    return delivery
+
+
+def list_all(*, session: Session, status: str | None = None) -> list[Delivery]:
+    """All deliveries, newest first, optionally of one status."""
+    query = select(Delivery).options(selectinload(Delivery.steps)).order_by(Delivery.id.desc())
+    if status is not None:
+        query = query.where(Delivery.status == status)
+    return list(session.scalars(query))
+
+
+def confirm_loaded(
+    *, session: Session, delivery_id: int, now: datetime, settings: Settings, view: MapView
+) -> Delivery:
+    """Staff confirm the mail is aboard: the delivery leg can start."""
+    delivery = _locked(session, delivery_id)
+    _expect(delivery, "awaiting_load", "loaded")
+    trips.loaded(session=session, trip=_trip(session, delivery), now=now, view=view, source="staff")
+    session.commit()
+    return delivery
+
+
+def confirm_received(
+    *, session: Session, delivery_id: int, now: datetime, settings: Settings, view: MapView
+) -> Delivery:
+    """Staff confirm the recipient has the mail: the delivery is done."""
+    delivery = _locked(session, delivery_id)
+    _expect(delivery, "awaiting_receipt", "received")
+    trips.received(
+        session=session,
+        trip=_trip(session, delivery),
+        now=now,
+        settings=settings,
+        view=view,
+        source="staff",
+    )
+    session.commit()
+    return delivery
+
+
+def cancel(*, session: Session, delivery_id: int, now: datetime) -> Delivery:
+    """Cancels a delivery whose mail is not yet aboard; its robot, if any, is freed."""
+    delivery = _locked(session, delivery_id)
+    if delivery.status not in CANCELLABLE:
+        raise Conflict(
+            f"a delivery that is {delivery.status} cannot be cancelled", code="bad_status"
+        )
+    if delivery.trip_id is not None:
+        trips.abort(
+            session=session, trip=_trip(session, delivery), now=now, reason="delivery cancelled"
+        )
+    set_delivery_status(
+        session, delivery, "cancelled", now=now, reason="cancelled by staff", source="staff"
+    )
+    session.commit()
+    return delivery
+
+
+def _locked(session: Session, delivery_id: int) -> Delivery:
+    delivery = session.scalars(
+        select(Delivery)
+        .where(Delivery.id == delivery_id)
+        .with_for_update()
+        .options(selectinload(Delivery.steps))
+    ).first()
+    if delivery is None:
+        raise NotFound(f"no delivery {delivery_id}", field="delivery_id")
+    return delivery
+
+
+def _expect(delivery: Delivery, status: str, action: str) -> None:
+    if delivery.status != status:
+        raise Conflict(
+            f"delivery {delivery.id} is {delivery.status}, not {status}: "
+            f"it cannot be marked {action}",
+            code="bad_status",
+        )
+
+
+def _trip(session: Session, delivery: Delivery) -> Trip:
+    trip = session.get(Trip, delivery.trip_id)
+    assert trip is not None, "a delivery under way always has its trip"
+    session.get(Robot, trip.robot_id)
+    return trip

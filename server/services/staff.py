@@ -1,0 +1,129 @@
+"""Staff accounts, API keys, browser sessions, and the hashing of every secret."""
+
+from __future__ import annotations
+
+import hashlib
+import secrets
+from datetime import datetime, timedelta
+
+from argon2 import PasswordHasher
+from argon2.exceptions import InvalidHashError, VerificationError
+from sqlalchemy import select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from server.models import ApiKey, StaffSession, User
+from server.schemas import Principal
+from server.services import events
+from server.services.errors import Conflict, Forbidden, Unauthenticated
+
+_HASHER = PasswordHasher()
+
+
+def new_secret(prefix: str) -> str:
+    """A fresh random secret (256 bits), tagged with what it is for."""
+    return f"{prefix}_{secrets.token_urlsafe(32)}"
+
+
+def hash_token(token: str) -> str:
+    """The SHA-256 of a high-entropy token: what the database keeps instead of it."""
+    return hashlib.sha256(token.encode()).hexdigest()
+
+
+def create_user(
+    *, session: Session, name: str, password: str | None, admin: bool, now: datetime
+) -> tuple[User, str]:
+    """Creates a staff account; generates a password when none is given; returns both."""
+    password = password or secrets.token_urlsafe(12)
+    user = User(name=name, password_hash=_HASHER.hash(password), is_admin=admin, created_at=now)
+    session.add(user)
+    _commit_unique(session, f"a user called {name!r} already exists")
+    events.log(session, at=now, source="staff", kind="user_created", data={"name": name})
+    session.commit()
+    return user, password
+
+
+def create_api_key(
+    *, session: Session, name: str, admin: bool, now: datetime
+) -> tuple[ApiKey, str]:
+    """Creates an API key for tools; returns the row and the key (shown once)."""
+    key = new_secret("hk")
+    row = ApiKey(name=name, key_hash=hash_token(key), is_admin=admin, created_at=now)
+    session.add(row)
+    _commit_unique(session, f"an API key called {name!r} already exists")
+    events.log(session, at=now, source="staff", kind="api_key_created", data={"name": name})
+    session.commit()
+    return row, key
+
+
+def sign_in(
+    *, session: Session, name: str, password: str, now: datetime, ttl_s: float
+) -> tuple[User, str]:
+    """Checks a password and opens a session; returns the user and the session secret."""
+    user = session.scalars(select(User).where(User.name == name)).first()
+    if user is None or not _password_matches(user.password_hash, password):
+        raise Unauthenticated("wrong name or password", field="password")
+    token = new_secret("hs")
+    session.add(
+        StaffSession(
+            user_id=user.id,
+            token_hash=hash_token(token),
+            created_at=now,
+            expires_at=now + timedelta(seconds=ttl_s),
+        )
+    )
+    session.commit()
+    return user, token
+
+
+def sign_out(*, session: Session, token: str) -> None:
+    """Ends the session with this secret, if any."""
+    row = session.scalars(
+        select(StaffSession).where(StaffSession.token_hash == hash_token(token))
+    ).first()
+    if row is not None:
+        session.delete(row)
+        session.commit()
+
+
+def principal_from_session(*, session: Session, token: str, now: datetime) -> Principal | None:
+    """The signed-in user behind a session cookie, if it is valid and not expired."""
+    row = session.execute(
+        select(User, StaffSession.expires_at)
+        .join(StaffSession, StaffSession.user_id == User.id)
+        .where(StaffSession.token_hash == hash_token(token))
+    ).first()
+    if row is None or row[1] <= now:
+        return None
+    user = row[0]
+    return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
+
+
+def principal_from_key(*, session: Session, key: str) -> Principal | None:
+    """The API key with this secret, if one was issued."""
+    row = session.scalars(select(ApiKey).where(ApiKey.key_hash == hash_token(key))).first()
+    if row is None:
+        return None
+    return Principal(kind="api_key", id=row.id, name=row.name, is_admin=row.is_admin)
+
+
+def require_admin(principal: Principal) -> None:
+    """Refuses callers that are not administrators."""
+    if not principal.is_admin:
+        raise Forbidden("this call needs an administrator")
+
+
+def _password_matches(password_hash: str, password: str) -> bool:
+    try:
+        return _HASHER.verify(password_hash, password)
+    except (VerificationError, InvalidHashError):
+        return False
+
+
+def _commit_unique(session: Session, message: str) -> None:
+    """Flushes a new row, turning a uniqueness violation into a 409."""
+    try:
+        session.flush()
+    except IntegrityError as exc:
+        session.rollback()
+        raise Conflict(message, field="name", code="duplicate") from exc

@@ -1,0 +1,58 @@
+"""Status changes of deliveries and trips: each one stored, logged and published."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy.orm import Session
+
+from server.models import Delivery, Robot, Trip
+from server.schemas import delivery_read, robot_read, trip_read
+from server.services import events
+
+
+def set_delivery_status(
+    session: Session,
+    delivery: Delivery,
+    status: str,
+    *,
+    now: datetime,
+    reason: str | None = None,
+    source: str = "server",
+) -> None:
+    """Moves a delivery to a new status, recording the step with its time and reason."""
+    from server.models import DeliveryStep
+
+    delivery.status = status
+    delivery.updated_at = now
+    if reason is not None or status in ("queued", "failed", "cancelled"):
+        delivery.reason = reason
+    delivery.steps.append(DeliveryStep(status=status, at=now, reason=reason))
+    session.flush()
+    events.log(
+        session,
+        at=now,
+        source=source,
+        kind=f"delivery_{status}",
+        robot_id=delivery.robot_id,
+        delivery_id=delivery.id,
+        trip_id=delivery.trip_id,
+        data={"reason": reason},
+    )
+    publish_delivery(session, delivery)
+
+
+def publish_delivery(session: Session, delivery: Delivery) -> None:
+    """Queues the delivery's new state for the stream."""
+    events.publish(session, "delivery", delivery_read(delivery).model_dump(mode="json"))
+
+
+def publish_robot(session: Session, robot: Robot) -> None:
+    """Queues the robot's new state for the stream."""
+    events.publish(session, "robot", robot_read(robot).model_dump(mode="json"))
+
+
+def publish_trip(session: Session, trip: Trip) -> None:
+    """Queues the trip's new state for the stream."""
+    session.flush()
+    events.publish(session, "trip", trip_read(trip).model_dump(mode="json"))

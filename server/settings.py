@@ -1,0 +1,34 @@
+"""The dispatch server's settings: typed fields read from `HERMES_*` environment variables."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Everything the server reads from its environment; tests pass their own instance."""
+
+    model_config = SettingsConfigDict(env_prefix="HERMES_", extra="ignore")
+
+    database_url: str = "sqlite:///./hermes.db"
+    map_file: str | None = None
+    heartbeat_timeout_s: float = Field(15.0, gt=0)  # a robot silent this long is offline
+    sweep_interval_s: float = Field(1.0, gt=0)  # how often the background sweep runs
+    retry_after_s: float = Field(2.0, gt=0)  # what `request_trip` tells a robot with no work
+    load_dwell_s: float | None = None  # auto-confirm loading after this long (simulation)
+    receipt_dwell_s: float | None = None  # auto-confirm receipt after this long (simulation)
+    return_to_dock: bool = False  # after a delivery, send the robot back to its home dock
+    session_ttl_s: float = 8 * 3600.0
+    cookie_secure: bool = False
+    db_pool_size: int = 20
+    sqlite_busy_timeout_ms: int = 30_000
+    background_sweep: bool = True
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """The settings read once from the environment."""
+    return Settings()

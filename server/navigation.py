@@ -36,7 +36,7 @@ def decide(
     """Decides what a robot at `beacon`, coming from `previous`, does to reach `goal`."""
     if beacon == goal:
         return Decision("dock", None, route or [goal])
-    if not route or beacon not in route[:-1]:
+    if not route or beacon not in route[:-1] or not topology.is_open(_rest(route, beacon)):
         route = topology.route(beacon, goal)
         if route is None:
             raise NoRoute(f"no open route from {beacon} to {goal}")
@@ -44,6 +44,11 @@ def decide(
     following = route[index + 1]
     came_from = _came_from(topology, beacon, previous, route, index)
     return Decision(_instruction(topology, beacon, came_from, following), following, route)
+
+
+def _rest(route: list[str], beacon: str) -> list[str]:
+    """The part of a route still ahead of the robot at `beacon`."""
+    return route[route.index(beacon) :]
 
 
 def _came_from(

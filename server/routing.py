@@ -43,6 +43,10 @@ class Topology:
         except nx.NetworkXNoPath:
             return None
 
+    def is_open(self, route: list[str]) -> bool:
+        """Whether every tunnel along `route` is (still) open."""
+        return all(self.graph.has_edge(u, v) for u, v in zip(route, route[1:], strict=False))
+
     def distance(self, start: str | None, goal: str) -> float | None:
         """The route length [m]; infinity from an unknown place; None if unreachable."""
         if goal not in self.graph:

@@ -53,16 +53,21 @@ def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> T
         chosen = choose_delivery(robot.id, candidates, idle, view.topology.distance)
         if chosen is None:
             return None
-        delivery = session.scalars(
-            select(Delivery)
-            .where(Delivery.id == chosen, Delivery.status == "queued")
-            .with_for_update(skip_locked=True)
-            .options(selectinload(Delivery.steps))
-        ).first()
+        delivery = claim_queued(session, chosen)
         if delivery is not None:
             return _start_trip(session, robot, delivery, view, now)
         candidates = [c for c in candidates if c.id != chosen]
     return None
+
+
+def claim_queued(session: Session, delivery_id: int) -> Delivery | None:
+    """Locks the delivery if it is still queued and no one else holds it (skips locked rows)."""
+    return session.scalars(
+        select(Delivery)
+        .where(Delivery.id == delivery_id, Delivery.status == "queued")
+        .with_for_update(skip_locked=True)
+        .options(selectinload(Delivery.steps))
+    ).first()
 
 
 def _queued(session: Session, view: MapView) -> list[QueuedDelivery]:

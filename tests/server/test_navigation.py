@@ -118,3 +118,16 @@ def test_routing_uses_tunnel_length_and_skips_closed_tunnels():
     edges[0] = TunnelEdge("A", "east", "B", "west", 10.0, open=False)
     assert build_topology(square, edges).route("A", "C") == ["A", "D", "C"]
     assert topology.distance(None, "C") == float("inf")
+
+
+def test_a_planned_route_through_a_closed_tunnel_is_replanned():
+    loop = {"A": "intersection", "B": "intersection", "C": "intersection", "D": "destination"}
+    edges = [
+        TunnelEdge("A", "east", "B", "west", 10.0, open=False),
+        TunnelEdge("A", "north", "C", "south", 10.0),
+        TunnelEdge("C", "east", "B", "north", 20.0),
+        TunnelEdge("B", "east", "D", "west", 10.0),
+    ]
+    topology = build_topology(loop, edges)
+    decision = decide(topology, beacon="A", previous=None, goal="D", route=["A", "B", "D"])
+    assert decision.route == ["A", "C", "B", "D"]

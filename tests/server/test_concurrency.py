@@ -1,0 +1,80 @@
+"""Robots asking at the same moment never get the same delivery (SQLite and PostgreSQL)."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from collections import Counter
+
+from sqlalchemy import select
+
+from server.models import Delivery, Robot, Trip
+from server.services.trips import claim_queued
+
+HOMES = ["B1", "B2", "B3", "B4", "B5"]
+BUILDINGS = ["Building 1", "Building 2", "Building 3", "Building 4", "Building 5"]
+
+
+async def test_concurrent_requests_never_share_a_delivery(hermes):
+    fleet = [hermes.add_robot(f"r{i}", home=HOMES[i % 5]) for i in range(10)]
+    await asyncio.gather(
+        *(hermes.heartbeat(r, docked=True, last_beacon=HOMES[i % 5]) for i, r in enumerate(fleet))
+    )
+    for i in range(6):
+        await hermes.submit(pickup=BUILDINGS[i % 5], destination=BUILDINGS[(i + 2) % 5])
+    starts = []
+    for _round in range(3):
+        answers = await asyncio.gather(*(hermes.request_trip(r) for r in fleet))
+        starts += [
+            (r.id, a["trip_id"])
+            for r, a in zip(fleet, answers, strict=True)
+            if a["instruction"] == "start"
+        ]
+        answers = await asyncio.gather(*(hermes.request_trip(r) for r in fleet))
+    with hermes.db() as session:
+        trips = session.scalars(select(Trip).where(Trip.status == "active")).all()
+        deliveries = session.scalars(select(Delivery)).all()
+        busy = session.scalars(select(Robot).where(Robot.trip_id.is_not(None))).all()
+    assert len(trips) == 6  # every delivery found a robot
+    assert Counter(t.delivery_id for t in trips).most_common(1)[0][1] == 1
+    assert Counter(t.robot_id for t in trips).most_common(1)[0][1] == 1
+    assert {d.status for d in deliveries} <= {"assigned", "awaiting_load"}
+    assert {(r.id, r.trip_id) for r in busy} == {(t.robot_id, t.id) for t in trips}
+    assert {int(trip_id) for _robot, trip_id in starts} <= {t.id for t in trips}
+
+
+async def test_a_delivery_being_claimed_cannot_be_claimed_twice(hermes):
+    delivery = await hermes.submit()
+    holding, release = threading.Event(), threading.Event()
+    results: dict[str, object] = {}
+
+    def first_claim():
+        with hermes.db() as session:
+            row = claim_queued(session, delivery["id"])
+            row.status = "assigned"
+            session.flush()
+            holding.set()
+            release.wait(10)
+            session.commit()
+            results["first"] = row.id
+
+    def second_claim():
+        with hermes.db() as session:
+            results["second"] = claim_queued(session, delivery["id"])
+            session.commit()
+
+    first = threading.Thread(target=first_claim)
+    first.start()
+    assert holding.wait(10)
+    second = threading.Thread(target=second_claim)
+    second.start()
+    second.join(0.5)
+    # PostgreSQL skips the locked row at once; SQLite makes the second writer wait its turn.
+    finished_while_locked = not second.is_alive()
+    release.set()
+    first.join(10)
+    second.join(10)
+    assert results["first"] == delivery["id"]
+    assert results["second"] is None
+    backend = hermes.app.state.engine.dialect.name
+    assert finished_while_locked == (backend == "postgresql")

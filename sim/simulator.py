@@ -53,7 +53,8 @@ class Simulator:
         self.cmd_until = np.zeros(n, dtype=np.int64)  # tick at which the command lapses
         self.docked = np.zeros(n, dtype=bool)
         self.bumper = np.zeros(n, dtype=bool)
-        self.hit = np.zeros(n, dtype=bool)
+        self.contact = np.zeros(n, dtype=bool)
+        self.touching = np.zeros(n, dtype=bool)  # has hit something and is still against it
         self.collisions = np.zeros(n, dtype=np.int64)
         self.distance_m = np.zeros(n)
         self.ir_dock = np.full(n, -1)
@@ -124,13 +125,12 @@ class Simulator:
         old = self.poses
         moved = diff_drive(old, v, w, self.config.dt_s)
         self.poses, hit = resolve_collisions(self.world, old, moved, self.config.body.radius_m)
-        self.collisions += hit & ~self.hit
-        self.hit = hit
+        self.collisions += hit & ~self.touching
         self.distance_m += np.where(hit, 0.0, np.abs(v) * self.config.dt_s)
         self.cmd_until[hit] = self.tick
         self.tick += 1
         self._end_blocked_manoeuvres(hit)
-        self._sense()
+        self._sense(hit)
 
     def _decide(self) -> tuple[np.ndarray, np.ndarray]:
         live = self.cmd_until > self.tick
@@ -155,9 +155,11 @@ class Simulator:
             name = self.manoeuvres.pop(index).status.name
             self.actions[index] = ActionStatus(name, "failed", "blocked: the robot hit something")
 
-    def _sense(self) -> None:
+    def _sense(self, hit: np.ndarray) -> None:
         clear, bearing = clearances(self.world, self.poses, self.config.body.radius_m)
-        self.bumper = (clear < BUMPER_CONTACT_M) & (np.abs(bearing) <= math.pi / 2)
+        self.contact = clear < BUMPER_CONTACT_M
+        self.touching = hit | (self.touching & self.contact)
+        self.bumper = self.contact & (np.abs(bearing) <= math.pi / 2)  # the bumper is in front
         self.ir_dock = sensors.ir_visible(self.poses, self._dock_rows, self.config.sensors)
         self._sense_lidar()
         self._sense_beacons()

@@ -9,6 +9,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request
 from sse_starlette import EventSourceResponse
 
+from server.db import SessionDep
 from server.deps import StaffDep
 from server.routes.common import ERRORS
 from server.services.errors import Invalid
@@ -22,10 +23,12 @@ KINDS = ("robot", "delivery", "trip")
 async def stream(
     request: Request,
     _who: StaffDep,
+    session: SessionDep,
     types: Annotated[str | None, Query(description="robot,delivery,trip")] = None,
 ):
     """Every robot, delivery and trip change as it happens (event name = kind, data = JSON)."""
     kinds = _kinds(types)
+    session.close()  # the stream runs for long: hold no transaction (nor SQLite's write lock)
     bus: EventBus = request.app.state.bus
     return EventSourceResponse(_events(bus, kinds), ping=15)
 

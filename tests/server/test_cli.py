@@ -1,0 +1,140 @@
+"""The operator commands: `hermes migrate`, `users|keys|robots create`, and `hermes serve`."""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+from sqlalchemy import create_engine, select
+from sqlalchemy.orm import Session
+
+import hermes_cli
+from server.models import ApiKey, Robot, User
+from server.services.staff import hash_token
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = hermes_cli.main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_the_server_commands_are_listed():
+    help_text = hermes_cli.build_parser().format_help()
+    for command in ("serve", "migrate", "users", "keys", "robots"):
+        assert command in help_text
+
+
+def test_create_commands_print_their_secret_once_and_store_a_hash(db_url, capsys):
+    code, out, _ = run(capsys, "users", "create", "ann", "--admin", "--db", db_url, "--json")
+    user = json.loads(out)
+    assert code == 0 and user["admin"] is True and len(user["password"]) >= 12
+    code, out, _ = run(
+        capsys, "users", "create", "bob", "--password", "s3cret", "--db", db_url, "--json"
+    )
+    assert json.loads(out)["password"] == "s3cret"
+    key = json.loads(run(capsys, "keys", "create", "tool", "--db", db_url, "--json")[1])
+    robot = json.loads(run(capsys, "robots", "create", "r1", "--db", db_url, "--json")[1])
+    assert key["key"].startswith("hk_") and robot["token"].startswith("hr_")
+    engine = create_engine(db_url)
+    with Session(engine) as session:
+        assert session.get(User, user["id"]).name == "ann"
+        assert session.get(ApiKey, key["id"]).key_hash == hash_token(key["key"])
+        assert session.get(Robot, robot["id"]).token_hash == hash_token(robot["token"])
+        assert session.scalars(select(User.password_hash)).all()[0].startswith("$argon2")
+    engine.dispose()
+
+
+def test_text_output_and_duplicates(tmp_path, capsys):
+    db = str(tmp_path / "ops.db")
+    code, out, _ = run(capsys, "robots", "create", "r1", "--db", db)
+    assert code == 0 and "created robot 'r1'" in out and "token: hr_" in out
+    code, _, err = run(capsys, "robots", "create", "r1", "--db", db)
+    assert code == 1 and "already exists" in err
+    code, _, err = run(capsys, "robots", "create", "r2", "--home", "B1", "--db", db)
+    assert code == 1 and "no tunnel map" in err
+
+
+def test_migrate_and_import_a_map(tmp_path, capsys):
+    db = str(tmp_path / "m.db")
+    maze = REPO / "sim" / "maps" / "test-maze.json"
+    code, out, _ = run(capsys, "migrate", "--db", db, "--map", str(maze))
+    assert code == 0 and "revision 0001" in out and "imported map 'test-maze'" in out
+    code, out, _ = run(capsys, "robots", "create", "r1", "--home", "B1", "--db", db, "--json")
+    assert code == 0 and json.loads(out)["name"] == "r1"
+
+
+def test_a_broken_map_file_is_refused_with_the_element(tmp_path, capsys):
+    broken = tmp_path / "broken.json"
+    broken.write_text(
+        json.dumps(
+            {
+                "name": "x",
+                "tunnel_width_m": 3.0,
+                "nodes": [{"name": "A", "kind": "intersection", "x": 0, "y": 0}],
+                "tunnels": [
+                    {"a": "A", "side_a": "east", "b": "Q", "side_b": "west", "length_m": 5}
+                ],
+            }
+        )
+    )
+    code, _, err = run(capsys, "migrate", "--db", str(tmp_path / "b.db"), "--map", str(broken))
+    assert code == 1 and "cannot import map" in err and "Q" in err
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_serve_migrates_imports_the_campus_map_and_answers(tmp_path):
+    port = _free_port()
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "hermes_cli",
+            "serve",
+            "--db",
+            str(tmp_path / "s.db"),
+            "--port",
+            str(port),
+        ],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        spec = _wait_for(f"http://127.0.0.1:{port}/openapi.json")
+        assert "/api/v1/robots/{robot_id}/beacon" in spec["paths"]
+        unauth = httpx.get(f"http://127.0.0.1:{port}/api/v1/map", timeout=5)
+        assert unauth.status_code == 401 and unauth.json()["error"]["code"] == "unauthenticated"
+    finally:
+        proc.terminate()
+        output = proc.communicate(timeout=15)[0]
+    assert "imported map 'carleton'" in output
+
+
+def _wait_for(url: str) -> dict:
+    deadline = time.monotonic() + 30
+    while True:
+        try:
+            return httpx.get(url, timeout=2).json()
+        except httpx.TransportError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)

@@ -1,0 +1,1 @@
+"""The tunnel simulator and the shared tunnel-map format (`sim.tunnel_map`, stdlib only)."""

@@ -15,12 +15,12 @@ from sim.world import World
 
 
 @njit(cache=True)
-def _hit_segment(ox, oy, dx, dy, seg):
-    ex, ey = seg[2] - seg[0], seg[3] - seg[1]
+def _hit_segment(ox, oy, dx, dy, segs, s):
+    ex, ey = segs[s, 2] - segs[s, 0], segs[s, 3] - segs[s, 1]
     denom = dx * ey - dy * ex
     if abs(denom) < 1e-12:
         return math.inf
-    wx, wy = seg[0] - ox, seg[1] - oy
+    wx, wy = segs[s, 0] - ox, segs[s, 1] - oy
     t = (wx * ey - wy * ex) / denom
     u = (wx * dy - wy * dx) / denom
     if t >= 0.0 and 0.0 <= u <= 1.0:
@@ -56,7 +56,7 @@ def _walk_grid(ox, oy, dx, dy, max_m, segs, start, items, x0, y0, cell, nx, ny):
     while True:
         k = j * nx + i
         for n in range(start[k], start[k + 1]):
-            t = _hit_segment(ox, oy, dx, dy, segs[items[n]])
+            t = _hit_segment(ox, oy, dx, dy, segs, items[n])
             best = min(best, t)
         t_exit = min(t_x, t_y)
         if best <= t_exit or t_exit > max_m:
@@ -93,15 +93,23 @@ def _near_circles(poses, circles, reach_m, own):
 @njit(cache=True)
 def _cast_kernel(poses, angles, max_m, segs, start, items, x0, y0, cell, nx, ny,
                  circles, near_start, near_items, out):
+    cos_a, sin_a = np.cos(angles), np.sin(angles)
     for r in range(poses.shape[0]):
         ox, oy, heading = poses[r, 0], poses[r, 1], poses[r, 2]
+        ch, sh = math.cos(heading), math.sin(heading)
+        first, last = near_start[r], near_start[r + 1]
+        gaps = np.empty(last - first)  # distance from the robot to each nearby circle's edge
+        for n in range(first, last):
+            c = near_items[n]
+            gaps[n - first] = math.hypot(circles[c, 0] - ox, circles[c, 1] - oy) - circles[c, 2]
         for b in range(angles.shape[0]):
-            dx, dy = math.cos(heading + angles[b]), math.sin(heading + angles[b])
+            dx, dy = ch * cos_a[b] - sh * sin_a[b], sh * cos_a[b] + ch * sin_a[b]
             best = _walk_grid(ox, oy, dx, dy, max_m, segs, start, items, x0, y0, cell, nx, ny)
-            for n in range(near_start[r], near_start[r + 1]):
-                c = near_items[n]
-                t = _hit_circle(ox, oy, dx, dy, circles[c, 0], circles[c, 1], circles[c, 2])
-                best = min(best, t)
+            for n in range(first, last):
+                if gaps[n - first] < best:
+                    c = near_items[n]
+                    t = _hit_circle(ox, oy, dx, dy, circles[c, 0], circles[c, 1], circles[c, 2])
+                    best = min(best, t)
             out[r, b] = best if best <= max_m else math.inf
 
 

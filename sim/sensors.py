@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
+from statistics import NormalDist
 
 import numpy as np
 from numba import njit
@@ -38,14 +40,36 @@ def beam_angles_rad(config: SensorConfig) -> np.ndarray:
     return -math.pi + np.arange(config.lidar_beams) * (2.0 * math.pi / config.lidar_beams)
 
 
-def noisy_ranges(true_m: np.ndarray, config: SensorConfig, rng: np.random.Generator) -> np.ndarray:
-    """A LiDAR reading from true ranges: Gaussian noise, dropouts and misses as infinity."""
-    noise = rng.standard_normal(true_m.shape)
-    dropped = rng.random(true_m.shape) < config.lidar_dropout
-    with np.errstate(invalid="ignore"):
-        ranges = true_m + noise * (config.lidar_noise_frac * true_m)
+def draw_lidar_noise(rngs, rows, beams: int) -> np.ndarray:
+    """Standard normal draws (R, 2 * beams) for one sweep per robot, each from its generator."""
+    draws = np.empty((len(rows), 2 * beams))
+    for k, row in enumerate(rows):
+        rngs[row].standard_normal(out=draws[k])
+    return draws
+
+
+def apply_lidar_noise(true_m: np.ndarray, draws: np.ndarray, config: SensorConfig) -> np.ndarray:
+    """Readings from true ranges (R, B): Gaussian noise, dropouts, misses as infinity.
+
+    The first B draws of a row scale the range noise; a beam drops out when its second draw
+    exceeds the normal quantile of 1 - dropout, which happens with probability `dropout`.
+    """
+    beams = true_m.shape[-1]
+    ranges = true_m * (1.0 + config.lidar_noise_frac * draws[..., :beams])
+    dropped = draws[..., beams:] > _dropout_quantile(config.lidar_dropout)
     valid = (ranges >= config.lidar_min_m) & (ranges <= config.lidar_max_m) & ~dropped
     return np.where(valid, ranges, np.inf)
+
+
+@lru_cache(maxsize=8)
+def _dropout_quantile(dropout: float) -> float:
+    return math.inf if dropout <= 0 else NormalDist().inv_cdf(1.0 - dropout)
+
+
+def noisy_ranges(true_m: np.ndarray, config: SensorConfig, rng: np.random.Generator) -> np.ndarray:
+    """One LiDAR reading from true ranges (B,), drawing its noise from `rng`."""
+    draws = draw_lidar_noise([rng], [0], true_m.shape[-1])
+    return apply_lidar_noise(true_m[None, :], draws, config)[0]
 
 
 def mean_rssi_dbm(distance_m, config: SensorConfig):

@@ -172,8 +172,8 @@ class Simulator:
             return
         true_m = cast_scans(self.world, self.poses, self.angles, sc.lidar_max_m,
                             self.config.body.radius_m, backend=self.config.backend, which=due)
-        for row, index in enumerate(due):
-            self.lidar[index] = sensors.noisy_ranges(true_m[row], sc, self.rngs[index])
+        draws = sensors.draw_lidar_noise(self.rngs, due, sc.lidar_beams)
+        self.lidar[due] = sensors.apply_lidar_noise(true_m, draws, sc)
         self.lidar_stamp_s[due] = self.now_s
 
     def _sense_beacons(self) -> None:

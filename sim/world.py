@@ -57,7 +57,7 @@ class World:
         raise KeyError(f"no dock at {node!r}")
 
 
-def build_world(m: TunnelMap, cell_m: float = 2.0) -> World:
+def build_world(m: TunnelMap, cell_m: float = 3.0) -> World:
     """Generates the world's geometry from a validated tunnel map."""
     half = geometry.node_half_sizes_m(m)
     walls = geometry.node_walls(m, half) + geometry.tunnel_walls(m, half)

@@ -34,6 +34,8 @@ def _register_sim(subparsers) -> None:
                         help="pace the run to the wall clock instead of running flat out")
     parser.add_argument("--backend", choices=("numba", "numpy"), default="numba",
                         help="LiDAR ray casting: numba grid walk (default) or pure NumPy")
+    parser.add_argument("--plot", metavar="PNG",
+                        help="also draw the tunnels and every robot's track to this PNG file")
     parser.set_defaults(handler=run_sim)
 
 
@@ -112,6 +114,12 @@ def run_sim(args: argparse.Namespace) -> int:
     report = run_headless(m, robots=args.robots, seconds=args.seconds, seed=args.seed,
                           realtime=args.realtime, backend=args.backend, progress=_progress)
     print(report.summary())
+    if args.plot:
+        from sim.plot import plot_tracks
+        from sim.world import build_world
+
+        title = f"{m.name}: {args.robots} robots, {report.sim_s:.0f} s, seed {args.seed}"
+        print(f"tracks drawn to {plot_tracks(build_world(m), report.tracks, args.plot, title)}")
     return 0
 
 

@@ -43,11 +43,17 @@ class DockManoeuvre:
         self.phase = "line_up"
         self.status = ActionStatus("dock", "running", "lining up on the dock's axis")
 
-    def command(self, pose, dt_s: float) -> tuple[float, float]:
-        """The (linear, angular) command for this tick; sets `status` when the action ends."""
+    def command(self, pose, dt_s: float, ir_in_view: bool = True) -> tuple[float, float]:
+        """The (linear, angular) command for this tick; sets `status` when the action ends.
+
+        While driving in, the robot must stay in the dock's IR field, as the real one steers by it.
+        """
         self.elapsed_s += dt_s
         if self.elapsed_s > self.timeout_s:
             self.status = ActionStatus("dock", "failed", "timed out before reaching the dock")
+            return 0.0, 0.0
+        if self.phase == "drive_in" and not ir_in_view:
+            self.status = ActionStatus("dock", "failed", "lost the dock's IR field driving in")
             return 0.0, 0.0
         return getattr(self, f"_{self.phase}")(pose)
 
@@ -112,7 +118,7 @@ class UndockManoeuvre:
         self.travelled_m = 0.0
         self.status = ActionStatus("undock", "running", "backing out of the dock")
 
-    def command(self, pose, dt_s: float) -> tuple[float, float]:
+    def command(self, pose, dt_s: float, ir_in_view: bool = True) -> tuple[float, float]:
         """The command for this tick; sets `status` once the robot is clear."""
         if self.travelled_m >= UNDOCK_DISTANCE_M - 1e-9:
             self.status = ActionStatus("undock", "succeeded", "undocked")

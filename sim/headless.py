@@ -28,6 +28,7 @@ class RunReport:
     wall_s: float
     distance_m: np.ndarray  # per robot
     collisions: np.ndarray  # per robot
+    tracks: np.ndarray  # (T, N, 2) positions at the start and after every simulated second
 
     def summary(self) -> str:
         """A few lines for people: distance, collisions, speed against real time."""
@@ -53,11 +54,13 @@ def run_headless(m: TunnelMap, robots: int, seconds: float, seed: int, realtime:
     world = build_world(m)
     sim = Simulator(world, spawn_poses(m, robots), seed, SimConfig(backend=backend))
     controller = WallFollower(sim)
+    tracks = [sim.poses[:, :2].copy()]
     started = last_report = clock()
     while sim.now_s < seconds - 1e-9:
         sim.run(min(1.0, seconds - sim.now_s), controller, realtime=realtime, clock=clock)
+        tracks.append(sim.poses[:, :2].copy())
         if progress is not None and clock() - last_report >= PROGRESS_EVERY_S:
             progress(sim.now_s, seconds, clock() - started)
             last_report = clock()
     return RunReport(m.name, robots, seed, sim.now_s, clock() - started,
-                     sim.distance_m.copy(), sim.collisions.copy())
+                     sim.distance_m.copy(), sim.collisions.copy(), np.array(tracks))

@@ -137,7 +137,9 @@ class Simulator:
         v = np.where(live & ~self.docked, self.cmd[:, 0], 0.0)
         w = np.where(live & ~self.docked, self.cmd[:, 1], 0.0)
         for index, manoeuvre in list(self.manoeuvres.items()):
-            v[index], w[index] = manoeuvre.command(self.poses[index], self.config.dt_s)
+            seen = self.ir_dock[index]
+            in_view = seen >= 0 and self.world.docks[seen] == getattr(manoeuvre, "dock", None)
+            v[index], w[index] = manoeuvre.command(self.poses[index], self.config.dt_s, in_view)
             self._settle(index, manoeuvre)
         return clamp_command(self.config.body, v, w)
 

@@ -74,3 +74,11 @@ def test_map_validate_missing_file(capsys):
 def test_map_without_action_prints_help(capsys):
     assert hermes_cli.main(["map"]) == 2
     assert "validate" in capsys.readouterr().out
+
+
+def test_sim_draws_the_tracks_to_a_png(tmp_path, capsys):
+    png = tmp_path / "tracks.png"
+    assert hermes_cli.main(["sim", "--map", "test-maze", "--robots", "2", "--seconds", "5",
+                            "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert f"tracks drawn to {png}" in capsys.readouterr().out

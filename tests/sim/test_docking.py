@@ -94,3 +94,10 @@ def test_dock_times_out(maze_world):
     for _ in range(60):
         manoeuvre.command((9.0, 0.0, 1.0), 0.02)
     assert manoeuvre.status.state == "failed" and "timed out" in manoeuvre.status.message
+
+
+def test_dock_fails_when_the_ir_field_is_lost_driving_in(maze_world):
+    manoeuvre = DockManoeuvre(maze_world.dock_at("B1"))
+    manoeuvre.phase = "drive_in"
+    manoeuvre.command((10.6, 0.0, 0.0), 0.02, ir_in_view=False)
+    assert manoeuvre.status.state == "failed" and "IR" in manoeuvre.status.message

@@ -1,0 +1,142 @@
+"""The belief base: facts and rules by predicate indicator, in Jason's order.
+
+New beliefs go to the front of their predicate's list (`+>b` to the back); adding a belief
+that exists merges annotations; removing one deletes the given annotations and unlinks the
+belief when no `source(...)` remains. Percepts are tracked apart (they carry
+`source(percept)`), in a set that iterates like Jason's `HashSet`.
+"""
+
+from __future__ import annotations
+
+from .ast import Rule
+from .javahash import JavaHashOrder, literal_hash
+from .terms import Literal, atom, term_key
+
+SOURCE_PERCEPT = Literal("source", (atom("percept"),))
+SOURCE_SELF = Literal("source", (atom("self"),))
+_PERCEPT_KEY = term_key(SOURCE_PERCEPT)
+
+
+def has_source(lit: Literal) -> bool:
+    """True when the literal has some `source(...)` annotation."""
+    return any(isinstance(a, Literal) and a.functor == "source" for a in lit.annots)
+
+
+def with_source(lit: Literal, source: Literal) -> Literal:
+    """The literal with `source` added to its annotations (unless it already has a source)."""
+    if has_source(lit):
+        return lit
+    return lit.with_annots(lit.annots + (source,))
+
+
+class BeliefBase:
+    """Facts and rules indexed by predicate indicator, each list in Jason's order."""
+
+    def __init__(self):
+        self._entries: dict[tuple, list] = {}  # indicator -> [Literal | Rule], front first
+        self._percepts = JavaHashOrder()  # structure key -> percept belief order
+        self._percept_lits: dict = {}  # structure key -> the stored literal
+
+    def candidates(self, indicator: tuple) -> list:
+        """Facts and rules for a predicate indicator, front first (do not mutate)."""
+        return self._entries.get(indicator, ())
+
+    def add_rule(self, rule: Rule) -> None:
+        """Appends a rule (rules keep source order)."""
+        head = rule.head
+        self._entries.setdefault(head.indicator, []).append(rule)
+
+    def _find(self, lit: Literal):
+        entries = self._entries.get(lit.indicator)
+        if not entries:
+            return None, -1
+        key = lit.key()
+        for i, b in enumerate(entries):
+            if type(b) is Literal and b.key() == key:
+                return b, i
+        return None, -1
+
+    def add(self, lit: Literal, at_end: bool = False) -> Literal | None:
+        """Adds a ground belief; returns the literal to announce (new annotations) or None."""
+        old, i = self._find(lit)
+        if old is not None:
+            old_keys = {term_key(a) for a in old.annots}
+            new = tuple(a for a in lit.annots if term_key(a) not in old_keys)
+            if not new:
+                return None
+            merged = old.with_annots(old.annots + new)
+            self._entries[lit.indicator][i] = merged
+            self._track_percept(merged, new)
+            return lit.with_annots(new)
+        entries = self._entries.setdefault(lit.indicator, [])
+        if at_end:
+            entries.append(lit)
+        else:
+            entries.insert(0, lit)
+        self._track_percept(lit, lit.annots)
+        return lit
+
+    def _track_percept(self, stored: Literal, added_annots: tuple) -> None:
+        if any(term_key(a) == _PERCEPT_KEY for a in added_annots):
+            key = stored.key()
+            self._percepts.add(key, literal_hash(stored))
+        if stored.key() in self._percepts:
+            self._percept_lits[stored.key()] = stored
+
+    def remove(self, lit: Literal) -> Literal | None:
+        """Deletes `lit`'s annotations from the matching belief; returns what was removed."""
+        old, i = self._find(lit)
+        if old is None:
+            return None
+        old_keys = {term_key(a) for a in old.annots}
+        drop = {term_key(a) for a in lit.annots}
+        if not drop <= old_keys:
+            return None
+        self._remove_annots(old, i, drop)
+        return lit
+
+    def _remove_annots(self, old: Literal, i: int, drop: set) -> None:
+        kept = tuple(a for a in old.annots if term_key(a) not in drop)
+        entries = self._entries[old.indicator]
+        if _PERCEPT_KEY in drop:
+            self._percepts.discard(old.key())
+            self._percept_lits.pop(old.key(), None)
+        if any(isinstance(a, Literal) and a.functor == "source" for a in kept):
+            entries[i] = old.with_annots(kept)
+            if old.key() in self._percepts:
+                self._percept_lits[old.key()] = entries[i]
+        else:
+            del entries[i]
+            if not entries:
+                del self._entries[old.indicator]
+
+    def percepts_in_order(self) -> list[Literal]:
+        """The beliefs that came from perception, in Jason's percept-set order."""
+        return [self._percept_lits[k] for k in self._percepts.ordered()]
+
+    def remove_percept(self, lit: Literal) -> None:
+        """Removes the `source(percept)` of a vanished percept."""
+        old, i = self._find(lit)
+        if old is not None:
+            self._remove_annots(old, i, {_PERCEPT_KEY})
+
+    def is_percept(self, key) -> bool:
+        """True when a percept with this structure key is believed."""
+        return key in self._percepts
+
+    def abolish(self, indicator: tuple, matches) -> int:
+        """Removes every fact of the indicator for which `matches(lit)` holds."""
+        entries = self._entries.get(indicator, [])
+        gone = [b for b in entries if type(b) is Literal and matches(b)]
+        for b in gone:
+            self._percepts.discard(b.key())
+            self._percept_lits.pop(b.key(), None)
+            entries.remove(b)
+        return len(gone)
+
+    def facts(self):
+        """Every fact, predicate by predicate (for inspection and tests)."""
+        for entries in self._entries.values():
+            for b in entries:
+                if type(b) is Literal:
+                    yield b

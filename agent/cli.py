@@ -1,0 +1,81 @@
+"""`hermes agent ...`: replay a perception script, run a program, summarise cycle records."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def register(subparsers) -> None:
+    """Adds `hermes agent replay|stats` to the console script."""
+    agent = subparsers.add_parser("agent", help="the AgentSpeak interpreter",
+                                  description="Run and inspect AgentSpeak (Jason dialect) agents.")
+    sub = agent.add_subparsers(dest="agent_command", metavar="SUBCOMMAND")
+    replay = sub.add_parser(
+        "replay", help="replay a perception script (one line per tick) and print the actions",
+        description="Follows the conformance replay protocol: for each tick, set that line's "
+                    "percepts, run reasoning cycles until an action, idleness or 100 cycles; "
+                    "prints '<tick> <action term>' for each tick that issued an action.")
+    replay.add_argument("program", help="the agent program (.asl)")
+    replay.add_argument("percepts", help="the perception script, one ';'-separated line per tick")
+    replay.add_argument("--out", help="write the trace here instead of standard output")
+    replay.add_argument("--record", metavar="JSONL",
+                        help="write one JSON record per reasoning cycle (stage times, choices)")
+    replay.set_defaults(handler=_replay)
+    stats = sub.add_parser(
+        "stats", help="summarise cycle records (mean, std, percentiles, slowest) and plot them",
+        description="Reads the JSON lines written by 'hermes agent replay --record' and prints "
+                    "per-stage statistics; draws the distribution per stage as a PNG.")
+    stats.add_argument("records", help="a JSON-lines file of cycle records")
+    stats.add_argument("--png", help="where to draw the per-stage distribution (default: "
+                                     "RECORDS with .png)")
+    stats.add_argument("--slowest", type=int, default=5, help="how many slowest cycles to list")
+    stats.set_defaults(handler=_stats)
+    agent.set_defaults(handler=lambda args: agent.print_help() or 2)
+
+
+def _replay(args) -> int:
+    from .lexer import AgentSyntaxError
+    from .replay import load_agent, replay
+    from .stdlib import UnknownInternalAction
+
+    try:
+        agent = load_agent(args.program, output=lambda text: print(text, file=sys.stderr),
+                           record=bool(args.record))
+    except (AgentSyntaxError, UnknownInternalAction) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    with open(args.percepts) as lines, (open(args.out, "w") if args.out else _stdout()) as out:
+        for tick, action in replay(agent, lines):
+            out.write(f"{tick} {action}\n")
+    if args.record:
+        n = agent.recorder.write_jsonl(args.record)
+        print(f"wrote {n} cycle records to {args.record}", file=sys.stderr)
+    return 0
+
+
+def _stdout():
+    import contextlib
+
+    return contextlib.nullcontext(sys.stdout)
+
+
+def _stats(args) -> int:
+    from .cycle_stats import load_records, plot_stages, summarise
+
+    records = load_records(args.records)
+    if not records:
+        print(f"error: {args.records} holds no cycle records", file=sys.stderr)
+        return 1
+    print(summarise(records, slowest=args.slowest))
+    png = args.png or str(args.records).rsplit(".", 1)[0] + ".png"
+    plot_stages(records, png)
+    print(f"plot: {png}")
+    return 0
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(prog="hermes")
+    register(parser.add_subparsers())
+    a = parser.parse_args()
+    sys.exit(a.handler(a))

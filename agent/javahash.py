@@ -1,0 +1,120 @@
+"""Jason's term hash codes and Java's hash-set iteration order.
+
+Jason's belief update walks the new percepts through a Java `HashSet`, so when several
+percepts appear in one cycle their `+p` events come in that set's iteration order, and
+vanished percepts produce `-p` events in the order of the belief base's percept set. To behave
+like Jason, we compute the same 32-bit hash codes (annotations excluded) and iterate in the
+same order: ascending bucket `spread(h) & (capacity - 1)`, insertion order within a bucket.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .terms import ListTerm, Literal, Var
+
+_MULT = 31  # Structure.calcHashCode: 31 * h + arg, as Jason 3.2 computes it
+_MASK = 0xFFFFFFFF
+_DEFAULT_NS = 1544803905  # "default".hashCode(): every atom's hash includes its namespace
+
+
+def _int32(x: int) -> int:
+    x &= _MASK
+    return x - (1 << 32) if x & 0x80000000 else x
+
+
+def string_hash(s: str) -> int:
+    """Java's String.hashCode over UTF-16 code units."""
+    h = 0
+    if s.isascii():
+        for ch in s:
+            h = (31 * h + ord(ch)) & _MASK
+    else:
+        data = s.encode("utf-16-be")
+        for i in range(0, len(data), 2):
+            h = (31 * h + (data[i] << 8 | data[i + 1])) & _MASK
+    return _int32(h)
+
+
+def _double_to_int(x: float) -> int:
+    if math.isnan(x):
+        return 0
+    if x >= 2**31 - 1:
+        return 2**31 - 1
+    if x <= -(2**31):
+        return -(2**31)
+    return int(x)
+
+
+def term_hash(t) -> int:
+    """The hash code Jason gives a term (annotations are not part of it)."""
+    if type(t) is float:
+        return _int32(37 * _double_to_int(t))
+    if isinstance(t, str):
+        return string_hash(t)
+    if isinstance(t, Var):
+        return string_hash(t.name)
+    if isinstance(t, ListTerm):
+        return _list_hash(t)
+    if isinstance(t, Literal):
+        return literal_hash(t)
+    return 0
+
+
+def literal_hash(lit: Literal) -> int:
+    """Hash of a literal: functor and namespace, then 7*h + arg for each argument."""
+    h = string_hash(lit.functor) + _DEFAULT_NS
+    for a in lit.args:
+        h = _MULT * h + term_hash(a)
+    if lit.neg:
+        h += 3271
+    return _int32(h)
+
+
+def _list_hash(lst: ListTerm) -> int:
+    h = term_hash(lst.tail) if lst.tail is not None else 37
+    for item in reversed(lst.items):
+        h = 37 + term_hash(item) + h
+    return _int32(h)
+
+
+def spread(h: int) -> int:
+    """Java HashMap's bit spreading of a hash code."""
+    h &= _MASK
+    return h ^ (h >> 16)
+
+
+class JavaHashOrder:
+    """Remembers insertion order and capacity, and iterates like a java.util.HashSet."""
+
+    __slots__ = ("_seq", "_entries", "capacity")
+
+    def __init__(self):
+        self._seq = 0
+        self._entries: dict = {}  # key -> (spread hash, insertion sequence)
+        self.capacity = 16
+
+    def add(self, key, h: int) -> None:
+        """Adds `key` (with Java hash `h`) unless present."""
+        if key in self._entries:
+            return
+        self._entries[key] = (spread(h), self._seq)
+        self._seq += 1
+        while len(self._entries) > self.capacity * 0.75:
+            self.capacity *= 2
+
+    def discard(self, key) -> None:
+        """Removes `key` if present (the table never shrinks)."""
+        self._entries.pop(key, None)
+
+    def __contains__(self, key) -> bool:
+        return key in self._entries
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def ordered(self) -> list:
+        """The keys in Java's iteration order."""
+        mask = self.capacity - 1
+        items = sorted(self._entries.items(), key=lambda kv: (kv[1][0] & mask, kv[1][1]))
+        return [k for k, _ in items]

@@ -1,0 +1,191 @@
+"""Logical consequence: solving contexts, rule bodies and test goals against the beliefs.
+
+`solve(formula, s, agent)` is a generator of substitutions, in Jason's order: beliefs of a
+predicate front first, rules expanded depth-first where they stand, `&` left to right, `|`
+left then right, `not f` true when `f` has no solution.
+"""
+
+from __future__ import annotations
+
+from .ast import And, IACall, Not, Or, Rel, Rule
+from .expr import Arith, EvalError, Func
+from .terms import ListTerm, Literal, Var, atom, deref, fresh_var, term_key
+from .unify import resolve, unify
+
+
+def solve(f, s: dict, agent):
+    """Yields every substitution extending `s` under which `f` holds."""
+    tf = type(f)
+    if tf is Literal:
+        yield from _solve_literal(f, s, agent)
+    elif tf is And:
+        for s1 in solve(f.left, s, agent):
+            yield from solve(f.right, s1, agent)
+    elif tf is Not:
+        for _ in solve(f.arg, s, agent):
+            return
+        yield s
+    elif tf is Rel:
+        yield from _solve_rel(f, s, agent)
+    elif tf is IACall:
+        yield from agent.call_ia_in_context(f, s)
+    elif tf is Or:
+        yield from solve(f.left, s, agent)
+        yield from solve(f.right, s, agent)
+    elif tf is Var:
+        bound = deref(f, s)
+        if isinstance(bound, Var):
+            raise EvalError(f"unbound variable {f.name} used as a formula")
+        yield from solve(bound, s, agent)
+    else:
+        raise EvalError(f"{f!r} is not a formula")
+
+
+def first_solution(f, s: dict, agent) -> dict | None:
+    """The first substitution under which `f` holds, or None."""
+    for s1 in solve(f, s, agent):
+        return s1
+    return None
+
+
+def _solve_literal(q: Literal, s: dict, agent):
+    if not q.args and not q.annots and not q.neg:
+        if q.functor == "true":
+            yield s
+            return
+        if q.functor == "false":
+            return
+    for b in agent.beliefs.candidates(q.indicator):
+        if type(b) is Rule:
+            yield from _solve_rule(q, b, s, agent)
+            continue
+        s1 = dict(s)
+        if unify(q, b, s1):
+            yield s1
+
+
+def _solve_rule(q: Literal, rule: Rule, s: dict, agent):
+    renaming: dict = {}
+    head = rename_formula(rule.head, renaming)
+    s1 = dict(s)
+    if not unify(q.without_annots(), head, s1):
+        return
+    body = rename_formula(rule.body, renaming)
+    yield from solve(body, s1, agent)
+
+
+def rename_formula(f, renaming: dict):
+    """A copy of a rule's head or body with fresh variables (one renaming per use)."""
+    tf = type(f)
+    if tf is Var:
+        v = renaming.get(f)
+        if v is None:
+            v = renaming[f] = fresh_var()
+        return v
+    if tf is Literal:
+        if f.ground:
+            return f
+        return Literal(
+            f.functor,
+            tuple([rename_formula(a, renaming) for a in f.args]),
+            tuple([rename_formula(a, renaming) for a in f.annots]),
+            f.neg,
+        )
+    if tf is And or tf is Or:
+        return tf(rename_formula(f.left, renaming), rename_formula(f.right, renaming))
+    if tf is Not:
+        return Not(rename_formula(f.arg, renaming))
+    if tf is Rel:
+        return Rel(f.op, rename_formula(f.left, renaming), rename_formula(f.right, renaming))
+    if tf is IACall:
+        return IACall(f.name, tuple([rename_formula(a, renaming) for a in f.args]), f.loc)
+    if tf is Arith:
+        right = None if f.right is None else rename_formula(f.right, renaming)
+        return Arith(f.op, rename_formula(f.left, renaming), right)
+    if tf is Func:
+        return Func(f.name, tuple([rename_formula(a, renaming) for a in f.args]))
+    if tf is ListTerm:
+        tail = None if f.tail is None else rename_formula(f.tail, renaming)
+        return ListTerm(tuple([rename_formula(a, renaming) for a in f.items]), tail)
+    return f
+
+
+def _solve_rel(f: Rel, s: dict, agent):
+    fns = agent.functions
+    left = resolve(f.left, s, fns)
+    right = resolve(f.right, s, fns)
+    op = f.op
+    if op == "=":
+        s1 = dict(s)
+        if unify(left, right, s1):
+            yield s1
+        return
+    if op == "=..":
+        yield from _univ(left, right, s)
+        return
+    if compare(op, left, right):
+        yield s
+
+
+def compare(op: str, a, b) -> bool:
+    """Evaluates a relational operator on resolved terms."""
+    if op == "==":
+        return same_term(a, b)
+    if op == "\\==":
+        return not same_term(a, b)
+    if type(a) is float and type(b) is float:
+        if op == "<":
+            return a < b
+        if op == ">":
+            return a > b
+        if op == "<=":
+            return a <= b
+        return a >= b
+    if isinstance(a, (Var, Arith, Func)) or isinstance(b, (Var, Arith, Func)):
+        raise EvalError(f"cannot compare {a!r} {op} {b!r}: unbound variables")
+    ka, kb = order_key(a), order_key(b)
+    return {"<": ka < kb, ">": ka > kb, "<=": ka <= kb, ">=": ka >= kb}[op]
+
+
+def same_term(a, b) -> bool:
+    """Structural identity (`==`): numbers by value, literals with their annotations."""
+    if isinstance(a, Var) or isinstance(b, Var):
+        return a is b
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, Literal):
+        return a == b
+    if isinstance(a, ListTerm):
+        return len(a.items) == len(b.items) and all(map(same_term, a.items, b.items)) and (
+            same_term(a.tail, b.tail) if a.tail is not None or b.tail is not None else True
+        )
+    return a == b
+
+
+def order_key(t):
+    """The standard order of terms: numbers < atoms < strings < structures < lists."""
+    if type(t) is float:
+        return (0, t)
+    if isinstance(t, Literal):
+        if not t.args:
+            return (1, t.functor)
+        return (3, len(t.args), t.functor, tuple(order_key(a) for a in t.args))
+    if isinstance(t, str):
+        return (2, t)
+    if isinstance(t, ListTerm):
+        return (4, tuple(order_key(a) for a in t.items))
+    return (5, term_key(t))
+
+
+def _univ(left, right, s: dict):
+    s1 = dict(s)
+    if isinstance(left, Literal):
+        parts = ListTerm((atom(left.functor), ListTerm(left.args), ListTerm(left.annots)))
+        if unify(parts, right, s1):
+            yield s1
+        return
+    if isinstance(right, ListTerm) and right.items:
+        functor = deref(right.items[0], s)
+        args = right.items[1].items if len(right.items) > 1 else ()
+        if unify(left, Literal(functor.functor, tuple(args)), s1):
+            yield s1

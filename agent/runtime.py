@@ -1,0 +1,357 @@
+"""The agent and Jason's reasoning cycle: sense, deliberate, act.
+
+A host drives an `Agent` through a small architecture interface, like Jason's AgArch:
+`perceive(literals)` gives the whole percept set (the agent computes the `+p`/`-p` events),
+`step()` runs one reasoning cycle and returns the environment action it issued (if any),
+and `feedback(action, ok)` reports that action's result whenever the host has it.
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+import time
+from collections import deque
+
+from . import body, failure
+from .ast import Program
+from .beliefs import SOURCE_PERCEPT, SOURCE_SELF, BeliefBase, with_source
+from .expr import FUNCTIONS
+from .intentions import ActionExec, Event, IntendedMeans, Intention
+from .javahash import JavaHashOrder, literal_hash
+from .logic import first_solution
+from .stats import CycleRecorder
+from .stdlib import STDLIB, check_internal_actions
+from .terms import Literal
+from .unify import rename_free, resolve, unify
+
+log = logging.getLogger("agent")
+
+
+class Agent:
+    """One AgentSpeak agent: beliefs, plans, events, intentions and its reasoning cycle."""
+
+    def __init__(self, program: Program, *, name: str = "agent", rng: random.Random | None = None,
+                 clock=None, internal_actions: dict | None = None, output=None,
+                 record: bool = False):
+        self.name = name
+        self.program = program
+        self.rng = rng if rng is not None else random.Random(0)
+        self.clock = clock if clock is not None else time.monotonic
+        self.output = output if output is not None else (lambda text: print(f"[{name}] {text}"))
+        self.internal_actions = dict(STDLIB)
+        self.internal_actions.update(internal_actions or {})
+        self.functions = dict(FUNCTIONS)
+        self.functions["math.random"] = (None, lambda *a: self.rng.random() * (a[0] if a else 1))
+        check_internal_actions(program, self.internal_actions)
+        self.beliefs = BeliefBase()
+        self.plans: dict[tuple, list] = {}
+        self.events: deque[Event] = deque()
+        self.running: deque[Intention] = deque()
+        self.pending_actions: dict[int, ActionExec] = {}
+        self.feedback_queue: deque = deque()
+        self.waiting: dict[int, tuple] = {}  # intention id -> (wake time, intention)
+        self.selected_event: Event | None = None
+        self.selected_intention: Intention | None = None
+        self.action: ActionExec | None = None
+        self.warnings: list[str] = []
+        self.cycle = 0
+        self.recorder = CycleRecorder() if record else None
+        self._percepts: tuple = ()
+        self._percepts_changed = False
+        self._load(program)
+
+    # ---- loading -----------------------------------------------------------------------------
+    def _load(self, program: Program) -> None:
+        for plan in program.plans:
+            lit = plan.trigger.literal
+            key = (plan.trigger.op, plan.trigger.kind, lit.neg, lit.functor, len(lit.args))
+            self.plans.setdefault(key, []).append(plan)
+        for rule in program.rules:
+            self.beliefs.add_rule(rule)
+        for lit in reversed(program.beliefs):
+            self.add_belief(with_source(lit, SOURCE_SELF), None)
+        for goal in program.goals:
+            self.events.append(Event("+", "achieve", with_source(goal, SOURCE_SELF)))
+
+    # ---- the architecture interface ---------------------------------------------------------
+    def perceive(self, percepts) -> None:
+        """Sets the agent's whole perception (literals); events follow at the next cycle."""
+        percepts = tuple(percepts)
+        if percepts != self._percepts:
+            self._percepts = percepts
+            self._percepts_changed = True
+
+    def feedback(self, action: ActionExec, ok: bool = True, reason: str = "") -> None:
+        """Reports the result of an environment action issued earlier."""
+        self.feedback_queue.append((action, ok, reason))
+
+    def step(self) -> ActionExec | None:
+        """Runs one reasoning cycle; returns the environment action issued, if any."""
+        rec = self.recorder
+        t0 = time.perf_counter_ns() if rec else 0
+        self.cycle += 1
+        self.sense()
+        t1 = time.perf_counter_ns() if rec else 0
+        self.deliberate()
+        t2 = time.perf_counter_ns() if rec else 0
+        action = self.act()
+        if rec:
+            rec.record(self, t1 - t0, t2 - t1, time.perf_counter_ns() - t2, action)
+        return action
+
+    def idle(self) -> bool:
+        """True when nothing can happen until something new arrives."""
+        return not (self.events or self.running or self.feedback_queue or self._percepts_changed
+                    or self._due_waits())
+
+    def has_plan_for(self, op: str, kind: str, lit: Literal) -> bool:
+        """True when some plan's trigger could be relevant to this event."""
+        return (op, kind, lit.neg, lit.functor, len(lit.args)) in self.plans
+
+    # ---- sense ------------------------------------------------------------------------------
+    def sense(self) -> None:
+        """Belief update from the current percepts (Jason's BUF)."""
+        if not self._percepts_changed:
+            return
+        self._percepts_changed = False
+        incoming = JavaHashOrder()
+        by_key = {}
+        for p in self._percepts:
+            key = p.key()
+            if key not in by_key:
+                by_key[key] = p
+                incoming.add(key, literal_hash(p))
+        bb = self.beliefs
+        for old in bb.percepts_in_order():
+            key = old.key()
+            if key in by_key:
+                del by_key[key]
+                continue
+            bb.remove_percept(old)
+            if self.has_plan_for("-", "belief", old):
+                gone = Literal(old.functor, old.args, (SOURCE_PERCEPT,), old.neg)
+                self.events.append(Event("-", "belief", gone))
+        for key in incoming.ordered():
+            p = by_key.get(key)
+            if p is not None:
+                self.add_belief(p.with_annots(p.annots + (SOURCE_PERCEPT,)), None)
+
+    def add_belief(self, lit: Literal, focus: Intention | None, at_end: bool = False) -> bool:
+        """Adds a belief and queues `+b` when some plan is relevant; True if it changed."""
+        added = self.beliefs.add(lit, at_end)
+        if added is None:
+            return False
+        if focus is not None or self.has_plan_for("+", "belief", added):
+            self.events.append(Event("+", "belief", added, focus))
+        return True
+
+    def delete_belief(self, lit: Literal, s: dict, focus: Intention | None) -> bool:
+        """Deletes a belief (the first that unifies) and queues `-b` (with `focus`)."""
+        removed = self.beliefs.remove(lit) if lit.ground else None
+        if removed is None:
+            removed = self._delete_unifying(lit, s)
+        if removed is None:
+            return False
+        if focus is not None or self.has_plan_for("-", "belief", removed):
+            self.events.append(Event("-", "belief", removed, focus))
+        return True
+
+    def _delete_unifying(self, lit: Literal, s: dict):
+        for b in self.beliefs.candidates(lit.indicator):
+            if type(b) is not Literal:
+                continue
+            s1 = dict(s)
+            if unify(lit, b, s1):
+                s.update(s1)
+                return self.beliefs.remove(resolve(lit, s1))
+        return None
+
+    # ---- deliberate -------------------------------------------------------------------------
+    def deliberate(self) -> None:
+        """Selects one event (FIFO) and adopts the first applicable plan for it."""
+        self.selected_event = None
+        self._wake_waits()
+        events = self.events
+        while events:
+            ev = events.popleft()
+            self.selected_event = ev
+            option = self.find_option(ev)
+            if option is not None:
+                self.adopt(ev, *option)
+                return
+            if ev.kind != "belief":
+                failure.no_applicable_plan(self, ev)
+                return
+            if ev.intention is not None:
+                self.update_intention(ev.intention)
+                return
+
+    def find_option(self, ev: Event):
+        """The first relevant plan (source order) whose context holds, with its bindings."""
+        for plan in self.plans.get(ev.key(), ()):
+            s: dict = {}
+            if not unify(plan.trigger.literal, ev.literal, s):
+                continue
+            if plan.context is None:
+                return plan, s
+            s = first_solution(plan.context, s, self)
+            if s is not None:
+                return plan, s
+        return None
+
+    def adopt(self, ev: Event, plan, s: dict) -> None:
+        """Pushes the chosen plan: a new intention, or on top of the event's intention."""
+        im = IntendedMeans(plan, ev.op, ev.kind, ev.literal, s, list(reversed(plan.body)))
+        i = ev.intention
+        if i is None:
+            i = Intention()
+            if ev.fail_base >= 0:
+                im.fail_base = 0
+        else:
+            if ev.fail_base >= 0:
+                im.fail_base = ev.fail_base
+            else:
+                self._tail_call(i, im)
+        i.stack.append(im)
+        self.running.append(i)
+
+    def _tail_call(self, i: Intention, im: IntendedMeans) -> None:
+        """Tail recursion: a caller whose last step posted the same goal leaves the stack."""
+        top = i.stack[-1] if i.stack else None
+        if top is None or not top.is_goal or len(top.steps) != 1 or top.fail_base >= 0:
+            return
+        if (top.op, top.kind, top.literal.functor, len(top.literal.args)) != (
+                im.op, im.kind, im.literal.functor, len(im.literal.args)):
+            return
+        i.stack.pop()
+        base = i.stack[-1] if i.stack else None
+        if base is not None and base.ret:
+            renaming = dict(top.ret or {})
+            base.ret = {v: rename_free(t, top.s, renaming) for v, t in base.ret.items()}
+        im.ret = None
+
+    # ---- act --------------------------------------------------------------------------------
+    def act(self) -> ActionExec | None:
+        """Processes one action result, then runs one step of one intention (round-robin)."""
+        self.action = None
+        self.selected_intention = None
+        self._process_feedback()
+        if self.running:
+            i = self.selected_intention = self.running.popleft()
+            if body.execute(self, i):
+                self.clear_intention(i)
+        action = self.action
+        if action is not None:
+            self.pending_actions[action.intention.id] = action
+        return action
+
+    def _process_feedback(self) -> None:
+        while self.feedback_queue:
+            action, ok, reason = self.feedback_queue.popleft()
+            i = action.intention
+            if self.pending_actions.pop(i.id, None) is None:
+                continue  # the intention was dropped meanwhile
+            if ok:
+                self.update_intention(i)
+                self.clear_intention(i)
+            else:
+                message = reason or f"action {action} failed"
+                failure.fail_intention(self, i, "action_failed", message)
+            return
+
+    def update_intention(self, i: Intention) -> None:
+        """Consumes the current step and puts the intention back at the end of the queue."""
+        if i.stack:
+            steps = i.stack[-1].steps
+            if steps:
+                steps.pop()
+            self.running.append(i)
+
+    def clear_intention(self, i: Intention) -> None:
+        """Pops finished plans, passing results back to their callers (Jason's ClrInt)."""
+        while True:
+            if not i.stack:
+                self.drop_intention(i)
+                return
+            top = i.stack[-1]
+            if top.steps:
+                return
+            i.stack.pop()
+            if top.fail_base >= 0:
+                del i.stack[top.fail_base:]
+                if not i.stack:
+                    continue
+                caller = i.stack[-1]
+                caller.ret = None
+                if caller.steps:
+                    caller.steps.pop()
+                continue
+            if not i.stack:
+                continue
+            caller = i.stack[-1]
+            if caller.ret:
+                body.return_values(caller, top)
+            if caller.steps:
+                caller.steps.pop()
+
+    # ---- intentions -------------------------------------------------------------------------
+    def all_intentions(self):
+        """Every intention in Jason's order: the selected event's, the selected one, those in
+        events, pending actions, waits, then the running queue."""
+        seen = set()
+        ev = self.selected_event
+        if ev is not None and ev.intention is not None:
+            seen.add(ev.intention.id)
+            yield ev.intention
+        si = self.selected_intention
+        if si is not None and si.id not in seen:
+            seen.add(si.id)
+            yield si
+        for e in list(self.events):
+            if e.intention is not None and e.intention is not si:
+                yield e.intention
+        for a in list(self.pending_actions.values()):
+            yield a.intention
+        for _, i in list(self.waiting.values()):
+            yield i
+        yield from list(self.running)
+
+    def drop_intention(self, i: Intention) -> None:
+        """Removes an intention from wherever it is (events, pending, running)."""
+        if any(e.intention is i for e in self.events):
+            self.events = deque(e for e in self.events if e.intention is not i)
+        self.pending_actions.pop(i.id, None)
+        self.waiting.pop(i.id, None)
+        if i in self.running:
+            self.running.remove(i)
+
+    def _due_waits(self) -> bool:
+        if not self.waiting:
+            return False
+        now = self.clock()
+        return any(t <= now for t, _ in self.waiting.values())
+
+    def _wake_waits(self) -> None:
+        if not self.waiting:
+            return
+        now = self.clock()
+        for iid, (t, i) in list(self.waiting.items()):
+            if t <= now:
+                del self.waiting[iid]
+                self.update_intention(i)
+
+    def warn(self, message: str) -> None:
+        """Records and logs a warning (a dropped intention, a failed plan)."""
+        self.warnings.append(message)
+        log.warning("[%s] %s", self.name, message)
+
+    def call_ia_in_context(self, call, s: dict):
+        """Solutions of an internal action used in a context or rule body."""
+        fn = self.internal_actions[call.name]
+        args = tuple(resolve(a, s, self.functions) for a in call.args)
+        result = fn(self, args, s, None)
+        if result is True:
+            yield s
+        elif result:
+            yield from result

@@ -1,0 +1,21 @@
+/* A program that checks itself: every check issues pass(Name) or fail(Name). */
+n(3). items([4, 1, 3]).
+double(X, Y) :- Y = X * 2.
+len([], 0).
+len([_|T], N) :- len(T, M) & N = M + 1.
+
+!run.
++!run <- !check(rules); !check(lists); !check(loops); !check(failure); !check(goals); done.
+
++!check(rules) : double(21, 42) & not double(1, 3) <- pass(rules).
++!check(lists) : items(L) & len(L, 3) & .member(3, L) & .nth(0, L, 4) <- pass(lists).
++!check(loops) <- S = 0; -+acc(0);
+    for (.member(X, [1, 2, 3])) { ?acc(A); -+acc(A + X) };
+    ?acc(T);
+    if (T == 6) { pass(loops) } else { fail(loops) }.
++!check(failure) <- !boom; pass(failure).
++!boom <- .fail.
+-!boom <- true.
++!check(goals) <- !!side; .wait(0); pass(goals).
++!side <- true.
++!check(X) <- fail(X).

@@ -1,0 +1,72 @@
+"""Conformance with Jason 3.2: the replay of each shared program must match Jason's trace."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from agent.replay import load_agent, replay
+
+CASES = [
+    ("bench", "bench-seed42"),
+    pytest.param("hermes", "hermes-seed1", marks=pytest.mark.xfail(
+        strict=True, reason="known gap: diverges at tick 672 (event order of simultaneous "
+                            "percepts not yet Jason's in every case)")),
+    pytest.param("features", "features-seed5", marks=pytest.mark.xfail(
+        strict=True, reason="known gap: ~96% agreement (event ordering)")),
+]
+
+
+@pytest.mark.parametrize(("program", "script"), CASES)
+def test_replay_agrees_with_jason(shared, tmp_path, program, script):
+    conf = shared / "conformance"
+    agent = load_agent(conf / f"{program}.asl", output=lambda text: None)
+    ours = tmp_path / f"{script}.ours"
+    with open(conf / f"{script}.percepts") as lines, open(ours, "w") as out:
+        for tick, action in replay(agent, lines):
+            out.write(f"{tick} {action}\n")
+    result = subprocess.run([sys.executable, str(conf / "compare.py"),
+                             str(conf / f"{script}.jason-actions"), str(ours)],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-2000:]
+
+
+def test_cli_replay_prints_the_trace(shared, tmp_path, capsys):
+    import hermes_cli
+
+    conf = shared / "conformance"
+    script = tmp_path / "short.percepts"
+    script.write_text("".join((conf / "bench-seed42.percepts").read_text().splitlines(True)[:50]))
+    assert hermes_cli.main(["agent", "replay", str(conf / "bench.asl"), str(script)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    reference = (conf / "bench-seed42.jason-actions").read_text().splitlines()[: len(lines)]
+    assert lines and lines == reference
+
+
+def test_cli_reports_syntax_errors_with_location(tmp_path, capsys):
+    import hermes_cli
+
+    bad = tmp_path / "bad.asl"
+    bad.write_text("+!g <- a(.\n")
+    empty = tmp_path / "empty.percepts"
+    empty.write_text("\n")
+    assert hermes_cli.main(["agent", "replay", str(bad), str(empty)]) == 1
+    assert f"{bad}:1:10:" in capsys.readouterr().err
+
+
+def test_cli_stats_summarises_and_plots(shared, tmp_path, capsys):
+    import hermes_cli
+
+    conf = shared / "conformance"
+    script = tmp_path / "short.percepts"
+    script.write_text("".join((conf / "bench-seed42.percepts").read_text().splitlines(True)[:200]))
+    records = tmp_path / "cycles.jsonl"
+    assert hermes_cli.main(["agent", "replay", str(conf / "bench.asl"), str(script),
+                            "--out", str(tmp_path / "t"), "--record", str(records)]) == 0
+    assert hermes_cli.main(["agent", "stats", str(records)]) == 0
+    out = capsys.readouterr().out
+    assert "deliberate" in out and "p99" in out and "slowest" in out
+    png = tmp_path / "cycles.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

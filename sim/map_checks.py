@@ -148,6 +148,11 @@ def _check_geometry(draft, tunnels, positions, issues) -> None:
     for label, tunnel in placed:
         _check_tunnel_shape(label, tunnel, paths[label], issues)
     width = {label: t.width_m or draft.tunnel_width_m for label, t in placed}
+    for label, tunnel in placed:
+        if tunnel.length_m < width[label]:
+            issues.append(MapIssue(label, f"field 'length_m': {tunnel.length_m:g} m is shorter "
+                                          f"than the tunnel is wide ({width[label]:g} m)"))
+    _check_node_spacing(draft, positions, issues)
     for (la, ta), (lb, tb) in combinations(placed, 2):
         _check_pair(la, ta, lb, tb, paths, (width[la] + width[lb]) / 2, issues)
     for label, tunnel in placed:
@@ -156,6 +161,15 @@ def _check_geometry(draft, tunnels, positions, issues) -> None:
                 continue
             if _point_path_distance(positions[node.name], paths[label]) < width[label]:
                 issues.append(MapIssue(label, f"passes through node {node.name}"))
+
+
+def _check_node_spacing(draft, positions, issues) -> None:
+    placed = [n for n in draft.nodes if n.name in positions]
+    for a, b in combinations(placed, 2):
+        gap_m = math.dist(positions[a.name], positions[b.name])
+        if gap_m < draft.tunnel_width_m:
+            issues.append(MapIssue(b.label, f"overlaps node {a.name} ({gap_m:.2f} m apart, "
+                                            f"less than a tunnel width)"))
 
 
 def _check_tunnel_shape(label: str, tunnel: Tunnel, path: list[Point], issues) -> None:
@@ -184,17 +198,36 @@ def _angle_off_deg(side: str, origin: Point, towards: Point) -> float:
 def _check_pair(la, ta, lb, tb, paths, clearance_m, issues) -> None:
     shared = {ta.a, ta.b} & {tb.a, tb.b}
     pa, pb = paths[la], paths[lb]
-    if shared:
-        ends = {pa[0]} if ta.a in shared else set()
-        ends |= {pa[-1]} if ta.b in shared else set()
-        if any(_crossing(s, t, ends) for s in _segments(pa) for t in _segments(pb)):
-            issues.append(MapIssue(la, f"crosses {lb}"))
-        return
-    if any(_crossing(s, t, set()) for s in _segments(pa) for t in _segments(pb)):
+    ends = ({pa[0]} if ta.a in shared else set()) | ({pa[-1]} if ta.b in shared else set())
+    if any(_crossing(s, t, ends) for s in _segments(pa) for t in _segments(pb)):
         issues.append(MapIssue(la, f"crosses {lb}"))
-    elif _path_distance(pa, pb) < clearance_m:
+        return
+    if shared:  # away from the node they share, they must keep a tunnel width apart
+        pa, pb = _away_from(pa, ends, 2 * clearance_m), _away_from(pb, ends, 2 * clearance_m)
+        if not pa or not pb:
+            return
+    if _path_distance(pa, pb) < clearance_m:
         issues.append(MapIssue(la, f"overlaps {lb} (centre lines {_path_distance(pa, pb):.2f} m "
                                    f"apart, less than a tunnel width)"))
+
+
+def _away_from(path: list[Point], ends: set[Point], cut_m: float) -> list[Point]:
+    """The path without its first (or last) `cut_m` metres at the ends in `ends`."""
+    if path[0] in ends:
+        path = _cut_start(path, cut_m)
+    if path and path[-1] in ends:
+        path = _cut_start(path[::-1], cut_m)[::-1]
+    return path
+
+
+def _cut_start(path: list[Point], cut_m: float) -> list[Point]:
+    for k, (p, q) in enumerate(zip(path, path[1:], strict=False)):
+        length = math.dist(p, q)
+        if cut_m < length:
+            f = cut_m / length
+            return [(p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])), *path[k + 1 :]]
+        cut_m -= length
+    return []
 
 
 def _segments(path: list[Point]) -> list[tuple[Point, Point]]:

@@ -249,3 +249,23 @@ def test_not_an_object():
 
 def test_sides_constant():
     assert SIDES == ("north", "east", "south", "west")
+
+
+def test_tunnels_from_one_node_that_run_side_by_side_overlap():
+    data = maze()
+    # B3 moves: its tunnel now leaves I1 west, turns round and runs east 2 m above I1-B1.
+    data["nodes"][4].update(x=9.0, y=6.0)
+    data["tunnels"][3].update(via=[[-4.0, 0.0], [-4.0, 2.0], [9.0, 2.0]], length_m=23.0,
+                              side_b="south")
+    found = messages(data)
+    assert any(m.startswith("tunnels[1] (I1-B1): overlaps tunnels[3] (I1-B3)") for m in found)
+    assert "tunnels[0] (I1-I2): crosses tunnels[3] (I1-B3)" in found  # on its way round
+
+
+def test_tunnel_shorter_than_wide_and_nodes_on_top_of_each_other():
+    data = maze()
+    data["nodes"][6].update(x=2.0, y=10.0)
+    data["tunnels"][5]["length_m"] = 2.0
+    found = messages(data)
+    assert any(m.startswith("tunnels[5] (I2-B5): field 'length_m': 2 m is shorter") for m in found)
+    assert any(m.startswith("nodes[6] (B5): overlaps node I2") for m in found)

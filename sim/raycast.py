@@ -9,9 +9,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from sim._jit import HAVE_NUMBA, njit
 from sim.world import World
+
+DEFAULT_BACKEND = "numba" if HAVE_NUMBA else "numpy"
 
 
 @njit(cache=True)

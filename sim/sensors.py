@@ -11,7 +11,8 @@ from functools import lru_cache
 from statistics import NormalDist
 
 import numpy as np
-from numba import njit
+
+from sim._jit import njit
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,18 @@ def apply_lidar_noise(true_m: np.ndarray, draws: np.ndarray, config: SensorConfi
 @lru_cache(maxsize=8)
 def _dropout_quantile(dropout: float) -> float:
     return math.inf if dropout <= 0 else NormalDist().inv_cdf(1.0 - dropout)
+
+
+def lidar(world, pose, rng: np.random.Generator, config: SensorConfig | None = None,
+          robot_radius_m: float = 0.164) -> np.ndarray:
+    """One noisy 360-beam sweep from a pose (x, y, theta) in a world with no other robots."""
+    from sim.raycast import DEFAULT_BACKEND, cast_scans
+
+    config = config or SensorConfig()
+    true_m = cast_scans(world, np.asarray(pose, dtype=np.float64).reshape(1, 3),
+                        beam_angles_rad(config), config.lidar_max_m, robot_radius_m,
+                        backend=DEFAULT_BACKEND)
+    return noisy_ranges(true_m[0], config, rng)
 
 
 def noisy_ranges(true_m: np.ndarray, config: SensorConfig, rng: np.random.Generator) -> np.ndarray:

@@ -10,34 +10,20 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from sim import sensors
-from sim.body import Create3Config, clamp_command, diff_drive
+from sim.body import clamp_command, diff_drive
 from sim.collide import clearances, resolve_collisions
 from sim.docking import ActionStatus, DockManoeuvre, UndockManoeuvre
+from sim.fleet_state import robot_arrays
 from sim.raycast import cast_scans
 from sim.robot import BeaconSample, LidarScan, Pose, Readings, RobotHandle
+from sim.simulator_config import SimConfig
 from sim.world import World
 
 BUMPER_CONTACT_M = 0.01  # [m] the bumper reads pressed while something is this close in front
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """The clock, the robot body, the sensors and the ray-casting backend."""
-
-    tick_us: int = 20_000  # [us] one simulation step (50 Hz)
-    body: Create3Config = field(default_factory=Create3Config)
-    sensors: sensors.SensorConfig = field(default_factory=sensors.SensorConfig)
-    backend: str = "numba"  # or "numpy"
-
-    @property
-    def dt_s(self) -> float:
-        """One tick in seconds."""
-        return self.tick_us / 1_000_000
 
 
 class Simulator:
@@ -45,30 +31,32 @@ class Simulator:
 
     def __init__(self, world: World, poses, seed: int, config: SimConfig | None = None) -> None:
         self.world, self.config = world, config or SimConfig()
-        self.poses = np.array(poses, dtype=np.float64).reshape(-1, 3)
-        n, sc = len(self.poses), self.config.sensors
         self.tick = 0
-        self.rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
-        self.cmd = np.zeros((n, 2))  # [m/s, rad/s] after clamping
-        self.cmd_until = np.zeros(n, dtype=np.int64)  # tick at which the command lapses
-        self.docked = np.zeros(n, dtype=bool)
-        self.bumper = np.zeros(n, dtype=bool)
-        self.contact = np.zeros(n, dtype=bool)
-        self.touching = np.zeros(n, dtype=bool)  # has hit something and is still against it
-        self.collisions = np.zeros(n, dtype=np.int64)
-        self.distance_m = np.zeros(n)
-        self.ir_dock = np.full(n, -1)
-        self.angles = sensors.beam_angles_rad(sc)
-        self.lidar = np.full((n, sc.lidar_beams), np.inf)
-        self.lidar_stamp_s = np.full(n, -1.0)
-        tick_us = self.config.tick_us
-        self.lidar_phase = np.arange(n) % sensors.period_ticks(sc.lidar_rate_hz, tick_us)
-        self.beacon_phase = (np.arange(n) * 7) % sensors.period_ticks(sc.beacon_rate_hz, tick_us)
-        self.heard: list[list[BeaconSample]] = [[] for _ in range(n)]
+        self.angles = sensors.beam_angles_rad(self.config.sensors)
+        self._seeds = np.random.SeedSequence(seed)
+        self.rngs: list[np.random.Generator] = []
+        self.heard: list[list[BeaconSample]] = []
+        self.actions: list[ActionStatus | None] = []
         self.manoeuvres: dict[int, DockManoeuvre | UndockManoeuvre] = {}
-        self.actions: list[ActionStatus | None] = [None] * n
         dock_rows = [(*d.emitter_xy, *d.axis_out) for d in world.docks]
         self._dock_rows = np.array(dock_rows, dtype=np.float64).reshape(-1, 4)
+        self._grow(np.asarray(poses, dtype=np.float64).reshape(-1, 3))
+
+    def _grow(self, poses: np.ndarray) -> None:
+        first = len(self.rngs)
+        for name, block in robot_arrays(first, poses, self.config).items():
+            setattr(self, name, np.concatenate([getattr(self, name), block]) if first else block)
+        self.rngs += [np.random.default_rng(s) for s in self._seeds.spawn(len(poses))]
+        self.heard += [[] for _ in range(len(poses))]
+        self.actions += [None] * len(poses)
+
+    def add_robot(self, pose) -> int:
+        """Adds a robot at `pose` (x, y, theta) and returns its index.
+
+        Its noise stream is the one it would have had had it been there from the start.
+        """
+        self._grow(np.asarray(pose, dtype=np.float64).reshape(1, 3))
+        return len(self.rngs) - 1
 
     @property
     def now_s(self) -> float:
@@ -209,6 +197,17 @@ class Simulator:
         x, y, theta = (float(v) for v in self.poses[index])
         return Readings(self.now_s, scan, bool(self.bumper[index]), bool(self.ir_dock[index] >= 0),
                         heard, bool(self.docked[index]), self.actions[index], Pose(x, y, theta))
+
+    def snapshot(self) -> dict:
+        """Plain data for a live view: the time and every robot's pose and state."""
+        robots = [
+            {"index": i, "x": float(x), "y": float(y), "theta": float(theta),
+             "docked": bool(self.docked[i]), "bumper": bool(self.bumper[i]),
+             "dock_visible": bool(self.ir_dock[i] >= 0),
+             "action": None if self.actions[i] is None else vars(self.actions[i]).copy()}
+            for i, (x, y, theta) in enumerate(self.poses)
+        ]
+        return {"tick": self.tick, "t_s": self.now_s, "robots": robots}
 
     def run(self, seconds: float, controller: Callable[[Simulator], None] | None = None,
             realtime: bool = False, clock: Callable[[], float] = time.monotonic,

@@ -98,3 +98,10 @@ def test_simulated_robot_scans_at_10_hz_and_hears_each_beacon_at_3_hz(maze_world
     assert last.ranges_m.shape == (360,)
     assert last.angle_increment_rad == pytest.approx(math.radians(1.0))
     assert sim.now_s - 0.1 < last.stamp_s <= sim.now_s
+
+
+def test_lidar_is_a_pure_function_of_world_pose_and_generator(maze_world):
+    a = sensors.lidar(maze_world, (5.0, 0.3, 0.0), np.random.default_rng(3))
+    b = sensors.lidar(maze_world, (5.0, 0.3, 0.0), np.random.default_rng(3))
+    assert np.array_equal(a, b)
+    assert a[270] == pytest.approx(1.2, rel=0.05)  # the left wall, 90 degrees

@@ -92,3 +92,26 @@ def test_wall_followers_keep_moving_without_crashing(maze_world):
     sim = fleet_run(maze_world, seed=1, robots=4, seconds=60.0)
     assert (sim.distance_m > 10.0).all()
     assert sim.collisions.sum() == 0
+
+
+def test_a_robot_added_later_gets_the_noise_it_would_have_had(campus_world):
+    poses = [[1.0, 60.0, math.pi / 2], [340.0, 150.0, 0.0]]
+    together = Simulator(campus_world, poses, seed=9)
+    later = Simulator(campus_world, poses[:1], seed=9)
+    assert later.add_robot(poses[1]) == 1 and later.robot_count == 2
+    for sim in (together, later):
+        sim.run(3.0, lambda s: s.set_commands(np.full(2, 0.2), np.zeros(2)))
+    assert np.array_equal(together.poses, later.poses)
+    assert np.array_equal(together.lidar, later.lidar)
+    assert together.readings(1).beacons == later.readings(1).beacons
+
+
+def test_snapshot_is_plain_data(maze_world):
+    sim = Simulator(maze_world, [[5.0, 0.0, 0.0], [10.8, 0.0, math.pi]], seed=0)
+    sim.step()
+    sim.robot(1).dock()
+    snap = sim.snapshot()
+    assert snap["tick"] == 1 and snap["t_s"] == 0.02
+    assert snap["robots"][0] == {"index": 0, "x": 5.0, "y": 0.0, "theta": 0.0, "docked": False,
+                                 "bumper": False, "dock_visible": False, "action": None}
+    assert snap["robots"][1]["dock_visible"] and snap["robots"][1]["action"]["name"] == "dock"

@@ -40,10 +40,12 @@ class _Fields:
         self.ok = True
 
     def fail(self, message: str) -> None:
+        """Records a problem with this element."""
         self.ok = False
         self.issues.append(MapIssue(self.element, message))
 
     def text(self, key: str, required: bool = True) -> str | None:
+        """A non-empty string field (None if missing and optional, or bad)."""
         value = self.raw.get(key)
         if value is None and not required:
             return None
@@ -53,6 +55,7 @@ class _Fields:
         return value
 
     def choice(self, key: str, options: tuple[str, ...]) -> str | None:
+        """A field that must be one of `options`."""
         value = self.raw.get(key)
         if value not in options:
             self.fail(f"field '{key}' must be one of {', '.join(options)}, not {value!r}")
@@ -60,6 +63,7 @@ class _Fields:
         return value
 
     def number(self, key: str, required: bool = True, positive: bool = False) -> float | None:
+        """A finite number field, optionally required to be positive."""
         value = self.raw.get(key)
         if value is None and not required:
             return None
@@ -70,6 +74,7 @@ class _Fields:
         return float(value)
 
     def flag(self, key: str, default: bool) -> bool:
+        """A true/false field with a default."""
         value = self.raw.get(key, default)
         if not isinstance(value, bool):
             self.fail(f"field '{key}' must be true or false, not {value!r}")
@@ -77,6 +82,7 @@ class _Fields:
         return value
 
     def points(self, key: str) -> tuple[tuple[float, float], ...]:
+        """A list of [x, y] points (empty if missing)."""
         value = self.raw.get(key, [])
         if not isinstance(value, list) or not all(_is_pair(p) for p in value):
             self.fail(f"field '{key}' must be a list of [x, y] points, not {value!r}")

@@ -18,12 +18,7 @@ def plot_tracks(world: World, tracks: np.ndarray, path: str | Path, title: str =
     from matplotlib.collections import LineCollection
 
     fig, ax = plt.subplots(figsize=(9, 9))
-    walls = world.segments[:, :4].reshape(-1, 2, 2)
-    ax.add_collection(LineCollection(walls, colors="0.2", linewidths=0.6))
-    for x, y, r in world.cylinders:
-        ax.add_patch(plt.Circle((x, y), r, color="tab:red"))
-    docks = np.array([d.pose[:2] for d in world.docks]).reshape(-1, 2)
-    ax.plot(docks[:, 0], docks[:, 1], "^", color="tab:green", ms=4, label="docks")
+    _draw_world(ax, world, plt, LineCollection)
     for robot in range(tracks.shape[1]):
         ax.plot(tracks[:, robot, 0], tracks[:, robot, 1], lw=0.8, alpha=0.8)
     ax.plot(tracks[-1, :, 0], tracks[-1, :, 1], "k.", ms=3, label="robots at the end")
@@ -38,3 +33,12 @@ def plot_tracks(world: World, tracks: np.ndarray, path: str | Path, title: str =
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _draw_world(ax, world: World, plt, line_collection) -> None:
+    walls = world.segments[:, :4].reshape(-1, 2, 2)
+    ax.add_collection(line_collection(walls, colors="0.2", linewidths=0.6))
+    for x, y, r in world.cylinders:
+        ax.add_patch(plt.Circle((x, y), r, color="tab:red"))
+    docks = np.array([d.pose[:2] for d in world.docks]).reshape(-1, 2)
+    ax.plot(docks[:, 0], docks[:, 1], "^", color="tab:green", ms=4, label="docks")

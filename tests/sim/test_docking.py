@@ -101,3 +101,17 @@ def test_dock_fails_when_the_ir_field_is_lost_driving_in(maze_world):
     manoeuvre.phase = "drive_in"
     manoeuvre.command((10.6, 0.0, 0.0), 0.02, ir_in_view=False)
     assert manoeuvre.status.state == "failed" and "IR" in manoeuvre.status.message
+
+
+def test_a_wall_follower_entering_a_dead_end_sees_the_dock_and_docks(maze_world):
+    from sim.controllers import WallFollower
+
+    sim = Simulator(maze_world, [[3.0, -1.0, 0.0]], seed=4)  # heading east to B1, wall on right
+    follow = WallFollower(sim)
+    while not sim.readings(0).dock_visible and sim.now_s < 60.0:
+        follow(sim)
+        sim.step()
+    assert sim.readings(0).dock_visible and sim.poses[0, 0] > 10.0
+    sim.robot(0).dock()
+    run_action(sim)
+    assert sim.readings(0).action.state == "succeeded" and sim.readings(0).docked

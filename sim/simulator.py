@@ -86,6 +86,8 @@ class Simulator:
 
     def start_dock(self, index: int) -> ActionStatus:
         """Starts docking; fails at once unless the robot is in a dock's IR field."""
+        self.ir_dock[index] = sensors.ir_visible(self.poses[index : index + 1], self._dock_rows,
+                                                 self.config.sensors)[0]
         if self.docked[index]:
             status = ActionStatus("dock", "succeeded", "already docked")
         elif self.ir_dock[index] < 0:

@@ -36,8 +36,7 @@ def test_dock_from_the_ir_field_succeeds(maze_world):
 
 def test_dock_backs_out_to_line_up_when_too_close(maze_world):
     sim = Simulator(maze_world, [[11.1, -0.05, -math.pi / 2]], seed=0)
-    sim.step()
-    sim.robot(0).dock()
+    sim.robot(0).dock()  # before the first step: the IR field is looked at there and then
     run_action(sim)
     assert sim.readings(0).action.state == "succeeded"
 

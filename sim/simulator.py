@@ -73,7 +73,7 @@ class Simulator:
         return RobotHandle(self, index)
 
     def cmd_vel(self, index: int, linear_mps: float, angular_rps: float) -> None:
-        """Commands one robot's velocity for the next `cmd_timeout_s` (ignored while docked)."""
+        """Commands one robot's velocity for `cmd_timeout_s` (ignored while docked or docking)."""
         self.set_commands(np.array([linear_mps]), np.array([angular_rps]), np.array([index]))
 
     def set_commands(self, linear_mps, angular_rps, which=None) -> None:

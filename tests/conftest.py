@@ -15,7 +15,8 @@ def shared_dir() -> Path:
     env = os.environ.get("HERMES_SHARED")
     if env:
         return Path(env)
-    for candidate in (REPO.parent / "shared", REPO.parent.parent / "shared"):
+    # beside the checkout (the workspace layout), or the workspace's own copy for clones elsewhere
+    for candidate in (REPO.parent / "shared", REPO.parent.parent / "shared", Path("/work/shared")):
         if candidate.is_dir():
             return candidate
     raise FileNotFoundError("set HERMES_SHARED to the shared/ folder (docs/, conformance/)")

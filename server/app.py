@@ -15,6 +15,7 @@ from starlette.concurrency import run_in_threadpool
 
 from server import errors
 from server.db import make_engine, make_session_factory
+from server.heartbeats import HeartbeatWriter
 from server.routes import deliveries, maps, robots, session, stream
 from server.services import fleet
 from server.services.errors import NotFound
@@ -61,6 +62,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.session_factory = _session_factory(engine, app.state.bus)
     app.state.map_cache = MapCache()
     app.state.bus.bind(asyncio.get_running_loop())
+    app.state.heartbeats = HeartbeatWriter(app, asyncio.get_running_loop())
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
     try:
         yield
@@ -69,6 +71,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
             task.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await task
+        app.state.heartbeats.close()
         app.state.bus.close()
         engine.dispose()
 

@@ -53,12 +53,15 @@ class UTCDateTime(TypeDecorator):
 
 
 def make_engine(url: str, *, pool_size: int = 20, busy_timeout_ms: int = 30_000) -> Engine:
-    """Builds the engine; SQLite gets WAL, foreign keys and writer-serialising transactions."""
+    """Builds the engine; SQLite gets WAL, foreign keys and one connection writers queue for."""
     if url.startswith("sqlite"):
+        # SQLite has one writer at a time: a pool of one connection makes threads queue for it
+        # (woken at once) instead of sleeping in SQLite's busy handler.
         engine = create_engine(
             url,
-            pool_size=pool_size,
-            max_overflow=pool_size,
+            pool_size=1,
+            max_overflow=0,
+            pool_timeout=busy_timeout_ms / 1000,
             connect_args={"check_same_thread": False, "timeout": busy_timeout_ms / 1000},
         )
         _serialise_sqlite_writes(engine, busy_timeout_ms)

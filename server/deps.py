@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from datetime import datetime
-from typing import Annotated
+from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Path, Request
+from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
-from server.models import Robot
+from server.protocol import StateReport
 from server.schemas import Principal
 from server.services import robots, staff
 from server.services.errors import Unauthenticated
@@ -16,14 +18,15 @@ from server.services.maps import MapView
 from server.settings import Settings
 
 SESSION_COOKIE = "hermes_session"
+T = TypeVar("T")
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     """The app's settings."""
     return request.app.state.settings
 
 
-def get_now(request: Request) -> datetime:
+async def get_now(request: Request) -> datetime:
     """The current time from the app's clock (a virtual one in tests and fast simulation)."""
     return request.app.state.clock()
 
@@ -45,16 +48,39 @@ NowDep = Annotated[datetime, Depends(get_now)]
 ViewDep = Annotated[MapView, Depends(get_view)]
 
 
-def get_robot(
-    request: Request,
-    session: SessionDep,
-    now: NowDep,
-    robot_id: Annotated[int, Path(description="the robot's id")],
-) -> Robot:
-    """The robot whose path this is, authenticated by its own token; a call is a sign of life."""
-    robot = robots.authenticate(session=session, robot_id=robot_id, token=bearer_token(request))
-    robots.touch(session=session, robot=robot, now=now)
-    return robot
+class RobotCall:
+    """One robot's call, run on a worker thread in one session: token checked, then the action."""
+
+    def __init__(self, request: Request, robot_id: int, now: datetime) -> None:
+        self.app, self.robot_id, self.now = request.app, robot_id, now
+        self.token = bearer_token(request)
+
+    async def run(self, action: Callable[..., T], **kwargs: Any) -> T:
+        """Runs `action(session=, robot=, view=, now=, **kwargs)` for the authenticated robot."""
+        return await run_in_threadpool(self._run, action, kwargs)
+
+    async def heartbeat(self, report: StateReport) -> None:
+        """Stores a state report: the lean path when it can, else the full one."""
+        writer = self.app.state.heartbeats
+        if not await writer.store(self.robot_id, self.token, report, self.now):
+            await self.run(robots.record_state, report=report)
+
+    def _run(self, action: Callable[..., T], kwargs: dict[str, Any]) -> T:
+        with self.app.state.session_factory() as session:
+            robot = robots.authenticate(session=session, robot_id=self.robot_id, token=self.token)
+            robots.touch(session=session, robot=robot, now=self.now)
+            view = self.app.state.map_cache.view(session)
+            return action(session=session, robot=robot, view=view, now=self.now, **kwargs)
+
+
+async def get_robot_call(
+    request: Request, now: NowDep, robot_id: Annotated[int, Path(description="the robot's id")]
+) -> RobotCall:
+    """The robot's call: a sign of life, authenticated by the robot's own token."""
+    call = RobotCall(request, robot_id, now)
+    if call.token is None:
+        raise Unauthenticated("a robot call needs `Authorization: Bearer <robot token>`")
+    return call
 
 
 def get_principal(request: Request, session: SessionDep, now: NowDep) -> Principal:
@@ -80,6 +106,6 @@ def get_admin(principal: Annotated[Principal, Depends(get_principal)]) -> Princi
     return principal
 
 
-RobotDep = Annotated[Robot, Depends(get_robot)]
+RobotCallDep = Annotated[RobotCall, Depends(get_robot_call)]
 StaffDep = Annotated[Principal, Depends(get_principal)]
 AdminDep = Annotated[Principal, Depends(get_admin)]

@@ -34,11 +34,15 @@ def close_tunnel(
 ):
     """Closes a tunnel: no route is planned through it until it reopens."""
     tunnel = maps.set_tunnel_open(session=session, tunnel_id=tunnel_id, open_=False, now=now)
+    request.app.state.map_cache.invalidate()
     return TunnelRead.model_validate(tunnel, from_attributes=True)
 
 
 @router.post("/map/tunnels/{tunnel_id}/open", response_model=TunnelRead)
-def open_tunnel(tunnel_id: int, _admin: AdminDep, session: SessionDep, now: NowDep):
+def open_tunnel(
+    tunnel_id: int, request: Request, _admin: AdminDep, session: SessionDep, now: NowDep
+):
     """Reopens a closed tunnel."""
     tunnel = maps.set_tunnel_open(session=session, tunnel_id=tunnel_id, open_=True, now=now)
+    request.app.state.map_cache.invalidate()
     return TunnelRead.model_validate(tunnel, from_attributes=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from fastapi import APIRouter, Request
 
 from server.db import SessionDep
-from server.deps import AdminDep, NowDep, RobotDep, SettingsDep, StaffDep, ViewDep
+from server.deps import AdminDep, NowDep, RobotCallDep, SettingsDep, StaffDep
 from server.protocol import (
     BeaconAnswer,
     BeaconReport,
@@ -23,39 +23,28 @@ router = APIRouter(tags=["robots"], responses=ERRORS)
 
 
 @router.post("/robots/{robot_id}/request_trip", response_model=TripAnswer)
-def request_trip(
-    _body: TripRequest,
-    robot: RobotDep,
-    session: SessionDep,
-    view: ViewDep,
-    now: NowDep,
-    settings: SettingsDep,
-):
+async def request_trip(_body: TripRequest, call: RobotCallDep, settings: SettingsDep):
     """The robot asks for its next leg: `start` with the leg, or `none` with a retry delay."""
-    answer = trips.request_trip(session=session, robot=robot, view=view, now=now, settings=settings)
-    session.commit()
-    return answer
+    return await call.run(trips.request_trip, settings=settings)
 
 
 @router.post("/robots/{robot_id}/beacon", response_model=BeaconAnswer)
-def beacon(report: BeaconReport, robot: RobotDep, session: SessionDep, view: ViewDep, now: NowDep):
+async def beacon(report: BeaconReport, call: RobotCallDep):
     """The robot's closest beacon changed: the instruction for that intersection."""
-    return robots.record_beacon(session=session, robot=robot, report=report, view=view, now=now)
+    return await call.run(robots.record_beacon, report=report)
 
 
 @router.post("/robots/{robot_id}/state", response_model=Ok)
-def state(report: StateReport, robot: RobotDep, session: SessionDep, view: ViewDep, now: NowDep):
+async def state(report: StateReport, call: RobotCallDep):
     """The robot's latest state; also its heartbeat."""
-    robots.record_state(session=session, robot=robot, report=report, view=view, now=now)
+    await call.heartbeat(report)
     return Ok()
 
 
 @router.post("/robots/{robot_id}/events", response_model=Ok)
-def robot_event(
-    report: RobotEventReport, robot: RobotDep, session: SessionDep, view: ViewDep, now: NowDep
-):
+async def robot_event(report: RobotEventReport, call: RobotCallDep):
     """Something happened to the robot's body: docked, undocked, bumped, an error."""
-    robots.record_event(session=session, robot=robot, report=report, view=view, now=now)
+    await call.run(robots.record_event, report=report)
     return Ok()
 
 

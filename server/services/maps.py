@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import time
 from datetime import datetime
 from typing import Any
 
@@ -147,12 +149,17 @@ class MapView:
 class MapCache:
     """Keeps the routing view of the map in use, rebuilt when the map's revision changes."""
 
-    def __init__(self) -> None:
+    def __init__(self, recheck_s: float = 1.0) -> None:
         self._view: MapView | None = None
+        self._recheck_s = recheck_s  # how stale a view may be before the revision is re-read
+        self._checked_at = -math.inf
 
     def view(self, session: Session) -> MapView:
         """The view of the current map (NotFound before any map is imported)."""
+        if self._view is not None and time.monotonic() - self._checked_at < self._recheck_s:
+            return self._view
         key = current_map_key(session)
+        self._checked_at = time.monotonic()
         if key is None:
             raise NotFound("no tunnel map has been imported yet", code="no_map")
         if self._view is None or self._view.key != key:
@@ -161,3 +168,7 @@ class MapCache:
                 (row.id, row.revision), topology_of(row), buildings(session, row.id)
             )
         return self._view
+
+    def invalidate(self) -> None:
+        """Forgets the view, so the next call re-reads the map (after a change made here)."""
+        self._view, self._checked_at = None, -math.inf

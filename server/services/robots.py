@@ -169,7 +169,7 @@ def _instruct(
         )
         leg.route = decision.route
     if decision.instruction == "dock":
-        leg.status = "docking"
+        leg.status, robot.watch_state = "docking", True
     return BeaconAnswer(
         instruction=decision.instruction, node=beacon, next=decision.next, trip_id=trip_ref
     )

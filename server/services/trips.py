@@ -22,6 +22,14 @@ def request_trip(
     *, session: Session, robot: Robot, view: MapView, now: datetime, settings: Settings
 ) -> TripStart | TripNone:
     """The robot's next leg: the one under way, the next one once it may start, or a new trip."""
+    answer = _next_leg(session, robot, view, now, settings)
+    session.commit()
+    return answer
+
+
+def _next_leg(
+    session: Session, robot: Robot, view: MapView, now: datetime, settings: Settings
+) -> TripStart | TripNone:
     waiting = TripNone(retry_after_s=settings.retry_after_s)
     session.refresh(robot, with_for_update=True)
     trip = current_trip(session, robot)
@@ -108,6 +116,7 @@ def start_leg(
 ) -> None:
     """Starts a leg from where the robot is; a robot already at the leg's dock arrives at once."""
     leg.status, leg.started_at = "active", now
+    robot.watch_state = leg.kind == "pickup"  # its first move makes the delivery `picking_up`
     if robot.last_beacon is not None:
         leg.route = view.topology.route(robot.last_beacon, leg.to_node)
     events.log(
@@ -131,6 +140,9 @@ def mark_moving(*, session: Session, trip: Trip, now: datetime) -> None:
     delivery = session.get(Delivery, trip.delivery_id)
     if delivery is not None and delivery.status == "assigned":
         set_delivery_status(session, delivery, "picking_up", now=now)
+    robot = session.get(Robot, trip.robot_id)
+    if robot is not None and current_leg(trip) is not None and current_leg(trip).status == "active":
+        robot.watch_state = False
 
 
 def arrive(*, session: Session, trip: Trip, now: datetime) -> None:
@@ -138,7 +150,7 @@ def arrive(*, session: Session, trip: Trip, now: datetime) -> None:
     leg = current_leg(trip)
     robot = session.get(Robot, trip.robot_id)
     leg.status, leg.arrived_at = "arrived", now
-    robot.docked, robot.last_beacon = True, leg.to_node
+    robot.docked, robot.last_beacon, robot.watch_state = True, leg.to_node, False
     delivery = session.get(Delivery, trip.delivery_id)
     if leg.kind == "pickup":
         mark_moving(session=session, trip=trip, now=now)
@@ -202,7 +214,7 @@ def finish(
     trip.status, trip.ended_at, trip.reason = status, now, reason
     robot = session.get(Robot, trip.robot_id)
     if robot is not None and robot.trip_id == trip.id:
-        robot.trip_id = None
+        robot.trip_id, robot.watch_state = None, False
         publish_robot(session, robot)
     events.log(
         session,

@@ -27,10 +27,18 @@ async def test_a_token_for_another_robot_is_403(hermes):
 
 async def test_a_made_up_token_is_403(hermes):
     robot = hermes.add_robot("r1")
-    response = await hermes.client.post(
-        robot.path("state"), json={}, headers={"Authorization": "Bearer hr_guess"}
+    body = {"layer": "idle", "battery": 1.0, "docked": True}
+    guess = {"Authorization": "Bearer hr_guess"}
+    assert_error(
+        await hermes.client.post(robot.path("state"), json=body, headers=guess), 403, "forbidden"
     )
-    assert_error(response, 403, "forbidden")
+    with hermes.db() as session:
+        assert session.get(Robot, robot.id).online is False  # a refused call is no sign of life
+
+
+async def test_without_a_token_even_a_bad_body_is_401(hermes):
+    robot = hermes.add_robot("r1")
+    assert_error(await hermes.client.post(robot.path("state"), json={}), 401, "unauthenticated")
 
 
 async def test_staff_calls_need_credentials(hermes):

@@ -1,0 +1,68 @@
+"""The heartbeat's lean path stores exactly what the full path would; watched robots skip it."""
+
+from __future__ import annotations
+
+from sqlalchemy import func, select
+
+from server.models import Event, Robot
+
+
+def _robot_row(hermes, robot_id):
+    with hermes.db() as session:
+        return session.get(Robot, robot_id)
+
+
+async def test_heartbeats_update_the_row_and_the_log(hermes):
+    robot = hermes.add_robot("r1", home="B1")
+    await hermes.heartbeat(robot, docked=True, last_beacon="B1")  # comes online: full path
+    hermes.clock.advance(1.0)
+    pose = {"x": 4.0, "y": 0.2, "yaw": 3.14}
+    await hermes.heartbeat(robot, layer="intersection", battery=0.5, last_beacon="I1", pose=pose)
+    hermes.clock.advance(1.0)
+    await hermes.heartbeat(robot, battery=0.4, last_beacon="I1")  # same beacon again, no pose
+    row = _robot_row(hermes, robot.id)
+    assert (row.layer, row.battery, row.docked) == ("wall_following", 0.4, False)
+    assert (row.last_beacon, row.previous_beacon) == ("I1", "B1")
+    assert row.pose_x is None and row.last_seen_at == hermes.clock()
+    with hermes.db() as session:
+        states = session.scalars(
+            select(Event).where(Event.kind == "state").order_by(Event.id)
+        ).all()
+    assert [e.data["battery"] for e in states] == [0.9, 0.5, 0.4]
+    assert states[1].data["pose"] == pose
+
+
+async def test_a_robot_leaving_for_a_pickup_is_watched_until_it_moves(hermes):
+    robot = hermes.add_robot("r1", home="B1")
+    await hermes.heartbeat(robot, docked=True, last_beacon="B1")
+    delivery = await hermes.submit(pickup="Building 2")
+    await hermes.request_trip(robot)
+    assert _robot_row(hermes, robot.id).watch_state is True
+    await hermes.heartbeat(robot, docked=False, last_beacon="B1")
+    assert (await hermes.delivery(delivery["id"]))["status"] == "picking_up"
+    assert _robot_row(hermes, robot.id).watch_state is False
+    await hermes.beacon(robot, "I1")
+    assert (await hermes.beacon(robot, "B2"))["instruction"] == "dock"
+    assert _robot_row(hermes, robot.id).watch_state is True  # its docking report matters
+    await hermes.heartbeat(robot, docked=True, last_beacon="B2")
+    assert (await hermes.delivery(delivery["id"]))["status"] == "awaiting_load"
+    assert _robot_row(hermes, robot.id).watch_state is False
+
+
+async def test_the_lean_path_refuses_what_it_cannot_judge(hermes):
+    one, two = hermes.add_robot("r1"), hermes.add_robot("r2")
+    await hermes.heartbeat(one)
+    await hermes.heartbeat(two)
+    body = {"layer": "x", "battery": 0.1, "docked": False}
+    wrong = await hermes.client.post(two.path("state"), json=body, headers=one.headers)
+    assert wrong.status_code == 403
+    unknown = await hermes.client.post(
+        one.path("state"), json={**body, "last_beacon": "Q"}, headers=one.headers
+    )
+    assert unknown.status_code == 422 and unknown.json()["error"]["field"] == "last_beacon"
+    with hermes.db() as session:
+        assert session.get(Robot, two.id).battery == 0.9
+        assert (
+            session.scalar(select(func.count()).select_from(Event).where(Event.kind == "state"))
+            == 2
+        )

@@ -33,22 +33,28 @@ def queue_order(deliveries: Iterable[QueuedDelivery]) -> list[QueuedDelivery]:
     return sorted(deliveries, key=lambda d: (not d.urgent, d.created_at, d.id))
 
 
+def match(
+    deliveries: Sequence[QueuedDelivery], robots: Sequence[IdleRobot], distance: Distance
+) -> list[tuple[int, int]]:
+    """(delivery, robot) pairs: in queue order, each delivery to its nearest idle robot left."""
+    taken: set[int] = set()
+    pairs = []
+    for delivery in queue_order(deliveries):
+        best = _nearest(delivery, [r for r in robots if r.id not in taken], distance)
+        if best is not None:
+            taken.add(best)
+            pairs.append((delivery.id, best))
+    return pairs
+
+
 def choose_delivery(
     asking: int,
     deliveries: Sequence[QueuedDelivery],
     robots: Sequence[IdleRobot],
     distance: Distance,
 ) -> int | None:
-    """The asking robot's delivery: each in queue order goes to its nearest idle robot."""
-    taken: set[int] = set()
-    for delivery in queue_order(deliveries):
-        best = _nearest(delivery, [r for r in robots if r.id not in taken], distance)
-        if best is None:
-            continue
-        if best == asking:
-            return delivery.id
-        taken.add(best)
-    return None
+    """The asking robot's delivery in that matching, if it has one."""
+    return next((d for d, r in match(deliveries, robots, distance) if r == asking), None)
 
 
 def _nearest(

@@ -10,9 +10,9 @@ from fastapi import Depends, Path, Request
 from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
-from server.protocol import StateReport
+from server.protocol import StateReport, TripNone, TripStart
 from server.schemas import Principal
-from server.services import robots, staff
+from server.services import robots, staff, trips
 from server.services.errors import Unauthenticated
 from server.services.maps import MapView
 from server.settings import Settings
@@ -58,6 +58,12 @@ class RobotCall:
     async def run(self, action: Callable[..., T], **kwargs: Any) -> T:
         """Runs `action(session=, robot=, view=, now=, **kwargs)` for the authenticated robot."""
         return await run_in_threadpool(self._run, action, kwargs)
+
+    async def request_trip(self, settings: Settings) -> TripStart | TripNone:
+        """The next leg; an idle robot with nothing queued is answered on the lean path."""
+        if await self.app.state.heartbeats.poll(self.robot_id, self.token, self.now):
+            return TripNone(retry_after_s=settings.retry_after_s)
+        return await self.run(trips.request_trip, settings=settings)
 
     async def heartbeat(self, report: StateReport) -> None:
         """Stores a state report: the lean path when it can, else the full one."""

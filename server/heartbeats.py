@@ -1,5 +1,6 @@
-"""Group commit for heartbeats: one writer thread stores the pending state reports of many
-robots in one transaction, and each request is answered once its report is committed."""
+"""Group commit for heartbeats: one writer thread stores the pending state reports (and idle
+robots' trip requests while nothing is queued) of many robots in one transaction; each request
+is answered once its report is committed."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from server.protocol import StateReport
 from server.schemas import robot_read
 from server.services import events
 from server.services.errors import DomainError
-from server.services.heartbeat import lean_heartbeat
+from server.services.heartbeat import lean_heartbeat, lean_idle_poll, queue_is_empty
 
 MAX_BATCH = 64  # reports per transaction: bounds how long other writers wait behind one
 
@@ -24,7 +25,7 @@ MAX_BATCH = 64  # reports per transaction: bounds how long other writers wait be
 class _Pending:
     robot_id: int
     token: str
-    report: StateReport
+    report: StateReport | None  # None: an idle robot's `request_trip`
     now: datetime
     future: asyncio.Future
 
@@ -38,7 +39,13 @@ class HeartbeatWriter:
         self._thread = threading.Thread(target=self._run, name="hermes-heartbeats", daemon=True)
         self._thread.start()
 
-    async def store(self, robot_id: int, token: str, report: StateReport, now: datetime) -> bool:
+    async def poll(self, robot_id: int, token: str, now: datetime) -> bool:
+        """An idle robot's `request_trip`: True if answered `none` here (nothing is queued)."""
+        return await self.store(robot_id, token, None, now)
+
+    async def store(
+        self, robot_id: int, token: str, report: StateReport | None, now: datetime
+    ) -> bool:
         """Queues a report; True once committed on the lean path, False if it needs the full one."""
         future = self._loop.create_future()
         self._queue.put(_Pending(robot_id, token, report, now, future))
@@ -75,15 +82,25 @@ class HeartbeatWriter:
         try:
             with self._app.state.session_factory() as session:
                 view = self._app.state.map_cache.view(session)
+                idle = any(item.report is None for item in batch) and queue_is_empty(
+                    session.connection()
+                )
                 for item in batch:
-                    outcomes.append(self._one(session, view, item))
+                    outcomes.append(self._one(session, view, item, idle))
                 session.commit()
         except Exception as exc:  # the database failed: every request in the batch hears it
             outcomes = [exc] * len(batch)
         for item, outcome in zip(batch, outcomes, strict=True):
             self._loop.call_soon_threadsafe(_settle, item.future, outcome)
 
-    def _one(self, session: Any, view: Any, item: _Pending) -> Any:
+    def _one(self, session: Any, view: Any, item: _Pending, queue_empty: bool) -> Any:
+        if item.report is None:
+            return queue_empty and lean_idle_poll(
+                connection=session.connection(),
+                robot_id=item.robot_id,
+                token=item.token,
+                now=item.now,
+            )
         try:
             row = lean_heartbeat(
                 connection=session.connection(),

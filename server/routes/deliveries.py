@@ -17,8 +17,11 @@ router = APIRouter(tags=["deliveries"], responses=ERRORS)
 
 @router.post("/deliveries", response_model=DeliveryRead, status_code=201)
 def submit(body: DeliveryCreate, _who: StaffDep, session: SessionDep, view: ViewDep, now: NowDep):
-    """Queues a delivery between two buildings joined by open tunnels."""
-    return delivery_read(deliveries.submit(session=session, request=body, view=view, now=now))
+    """Queues a delivery between two buildings joined by open tunnels (the answer says
+    `queued`); an idle robot is assigned right after."""
+    queued = delivery_read(deliveries.submit(session=session, request=body, view=view, now=now))
+    deliveries.dispatch(session=session, view=view, now=now)  # idle robots need not wait a poll
+    return queued
 
 
 @router.get("/deliveries", response_model=list[DeliveryRead])

@@ -17,7 +17,7 @@ from server.protocol import (
 )
 from server.routes.common import ERRORS, sweep_on_read
 from server.schemas import RobotCreate, RobotCreated, RobotRead, robot_read
-from server.services import robots, trips
+from server.services import robots
 
 router = APIRouter(tags=["robots"], responses=ERRORS)
 
@@ -25,7 +25,7 @@ router = APIRouter(tags=["robots"], responses=ERRORS)
 @router.post("/robots/{robot_id}/request_trip", response_model=TripAnswer)
 async def request_trip(_body: TripRequest, call: RobotCallDep, settings: SettingsDep):
     """The robot asks for its next leg: `start` with the leg, or `none` with a retry delay."""
-    return await call.run(trips.request_trip, settings=settings)
+    return await call.request_trip(settings)
 
 
 @router.post("/robots/{robot_id}/beacon", response_model=BeaconAnswer)

@@ -44,6 +44,13 @@ def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: dat
     return delivery
 
 
+def dispatch(*, session: Session, view: MapView, now: datetime) -> int:
+    """Hands queued deliveries to idle robots now, rather than at their next poll."""
+    started = trips.dispatch_queue(session=session, view=view, now=now)
+    session.commit()
+    return started
+
+
 def get(*, session: Session, delivery_id: int) -> Delivery:
     """One delivery with its steps, or NotFound."""
     delivery = session.get(Delivery, delivery_id, options=[selectinload(Delivery.steps)])

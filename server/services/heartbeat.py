@@ -21,18 +21,20 @@ from sqlalchemy import (
     cast,
     func,
     insert,
+    select,
     update,
 )
 from sqlalchemy.engine import Connection
 
 from server.db import UTCDateTime
-from server.models import Event, Robot
+from server.models import Delivery, Event, Robot
 from server.protocol import StateReport
 from server.services.maps import MapView
 from server.services.staff import hash_token
 
 _ROBOTS = Robot.__table__
 _EVENTS = Event.__table__
+_DELIVERIES = Delivery.__table__
 
 
 def _param(name: str, type_: Any) -> Any:
@@ -74,6 +76,33 @@ _INSERT = insert(_EVENTS).values(
     trip_id=_param("p_trip", Integer()),
     data=_param("p_data", JSON()),
 )
+
+
+_POLL = (
+    update(_ROBOTS)
+    .where(
+        _ROBOTS.c.id == _param("p_id", Integer()),
+        _ROBOTS.c.token_hash == _param("p_token_hash", String()),
+        _ROBOTS.c.online.is_(True),
+        _ROBOTS.c.trip_id.is_(None),
+    )
+    .values(last_seen_at=_param("p_now", UTCDateTime()))
+    .returning(_ROBOTS.c.id)
+)
+_QUEUED = select(func.count()).select_from(_DELIVERIES).where(_DELIVERIES.c.status == "queued")
+
+
+def queue_is_empty(connection: Connection) -> bool:
+    """Whether no delivery waits for a robot."""
+    return connection.execute(_QUEUED).scalar_one() == 0
+
+
+def lean_idle_poll(*, connection: Connection, robot_id: int, token: str, now: datetime) -> bool:
+    """An idle robot asking for a trip while nothing is queued: notes the sign of life.
+
+    False when the full path must answer (a wrong token, a robot offline or on a trip)."""
+    params = {"p_id": robot_id, "p_token_hash": hash_token(token), "p_now": now}
+    return connection.execute(_POLL, params).first() is not None
 
 
 def lean_heartbeat(

@@ -7,7 +7,7 @@ from datetime import datetime, timedelta
 from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload
 
-from server.assignment import IdleRobot, QueuedDelivery, choose_delivery
+from server.assignment import IdleRobot, QueuedDelivery, choose_delivery, match
 from server.models import Delivery, Leg, Robot, Trip
 from server.protocol import LegInfo, TripNone, TripStart
 from server.services import events
@@ -51,12 +51,7 @@ def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> T
     candidates = _queued(session, view)
     if not candidates:
         return None
-    idle = [
-        IdleRobot(r.id, r.last_beacon)
-        for r in session.scalars(
-            select(Robot).where(Robot.online.is_(True), Robot.trip_id.is_(None))
-        )
-    ]
+    idle = _idle_robots(session)
     while candidates:
         chosen = choose_delivery(robot.id, candidates, idle, view.topology.distance)
         if chosen is None:
@@ -66,6 +61,31 @@ def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> T
             return _start_trip(session, robot, delivery, view, now)
         candidates = [c for c in candidates if c.id != chosen]
     return None
+
+
+def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
+    """Assigns queued deliveries to idle robots at once (after a submission); returns how many."""
+    candidates = _queued(session, view)
+    started = 0
+    for delivery_id, robot_id in match(candidates, _idle_robots(session), view.topology.distance):
+        robot = session.scalars(
+            select(Robot)
+            .where(Robot.id == robot_id, Robot.online.is_(True), Robot.trip_id.is_(None))
+            .with_for_update(skip_locked=True)
+        ).first()
+        delivery = claim_queued(session, delivery_id) if robot is not None else None
+        if delivery is not None:
+            _start_trip(session, robot, delivery, view, now)
+            started += 1
+    return started
+
+
+def _idle_robots(session: Session) -> list[IdleRobot]:
+    """Online robots without a trip, and where each is."""
+    rows = session.execute(
+        select(Robot.id, Robot.last_beacon).where(Robot.online.is_(True), Robot.trip_id.is_(None))
+    )
+    return [IdleRobot(id_, location) for id_, location in rows]
 
 
 def claim_queued(session: Session, delivery_id: int) -> Delivery | None:

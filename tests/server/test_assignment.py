@@ -69,3 +69,15 @@ def test_ties_go_to_the_lower_robot_id():
     robots = [IdleRobot(7, "west"), IdleRobot(3, "west")]
     assert choose_delivery(3, [delivery(1)], robots, line_distance) == 1
     assert choose_delivery(7, [delivery(1)], robots, line_distance) is None
+
+
+def test_match_pairs_the_whole_queue_without_giving_a_robot_twice():
+    from server.assignment import match
+
+    robots = [IdleRobot(1, "west"), IdleRobot(2, "east")]
+    queue = [
+        delivery(10, pickup="west", age_s=3),
+        delivery(11, pickup="west", age_s=2),
+        delivery(12, pickup="east", age_s=1),
+    ]
+    assert match(queue, robots, line_distance) == [(10, 1), (11, 2)]

@@ -17,11 +17,11 @@ BUILDINGS = ["Building 1", "Building 2", "Building 3", "Building 4", "Building 5
 
 async def test_concurrent_requests_never_share_a_delivery(hermes):
     fleet = [hermes.add_robot(f"r{i}", home=HOMES[i % 5]) for i in range(10)]
+    for i in range(6):  # queued while the fleet is offline: the robots' requests race for them
+        await hermes.submit(pickup=BUILDINGS[i % 5], destination=BUILDINGS[(i + 2) % 5])
     await asyncio.gather(
         *(hermes.heartbeat(r, docked=True, last_beacon=HOMES[i % 5]) for i, r in enumerate(fleet))
     )
-    for i in range(6):
-        await hermes.submit(pickup=BUILDINGS[i % 5], destination=BUILDINGS[(i + 2) % 5])
     starts = []
     for _round in range(3):
         answers = await asyncio.gather(*(hermes.request_trip(r) for r in fleet))

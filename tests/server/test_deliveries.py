@@ -51,18 +51,34 @@ async def test_mail_aboard_cannot_be_cancelled(hermes):
     )
 
 
-async def test_urgent_mail_goes_first_and_to_the_nearest_robot(hermes):
+async def test_new_mail_goes_at_once_to_the_nearest_idle_robot(hermes):
     near_b3, near_b5 = hermes.add_robot("west", home="B3"), hermes.add_robot("north", home="B5")
     for robot, home in ((near_b3, "B3"), (near_b5, "B5")):
-        await hermes.heartbeat(robot, docked=False, last_beacon=home)
-    normal = await hermes.submit(pickup="Building 4", destination="Building 1")
-    urgent = await hermes.submit(pickup="Building 3", destination="Building 1", priority="urgent")
-    # The urgent one (pickup B3) goes to the robot at B3; the other waits for the north robot.
+        await hermes.heartbeat(robot, docked=True, last_beacon=home)
+    first = await hermes.submit(pickup="Building 4", destination="Building 1")
+    assert first["status"] == "queued"  # the answer to the submission, as committed
+    after = await hermes.delivery(first["id"])
+    assert after["status"] == "assigned" and after["robot_id"] == near_b5.id  # 20 m, not 30 m
     assert (await hermes.request_trip(near_b5))["leg"] == {"kind": "pickup", "to": "B4"}
-    assert (await hermes.delivery(urgent["id"]))["status"] == "queued"
-    assert (await hermes.request_trip(near_b3))["instruction"] == "none"  # already at B3
-    assert (await hermes.delivery(urgent["id"]))["status"] == "awaiting_load"
-    assert (await hermes.delivery(normal["id"]))["robot_id"] == near_b5.id
+    second = await hermes.submit(pickup="Building 3", destination="Building 1")
+    assert (await hermes.delivery(second["id"]))["status"] == "awaiting_load"  # already there
+    assert (await hermes.request_trip(near_b3))["instruction"] == "none"
+
+
+async def test_when_no_robot_is_free_urgent_then_oldest_goes_first(hermes):
+    one, two = hermes.add_robot("one", home="B3"), hermes.add_robot("two", home="B2")
+    oldest = await hermes.submit(pickup="Building 4", destination="Building 1")
+    hermes.clock.advance(1.0)
+    await hermes.submit(pickup="Building 2", destination="Building 1")
+    hermes.clock.advance(1.0)
+    urgent = await hermes.submit(pickup="Building 5", destination="Building 1", priority="urgent")
+    await hermes.heartbeat(one, docked=True, last_beacon="B3")  # the fleet comes online
+    assert (await hermes.request_trip(one))["leg"] == {"kind": "pickup", "to": "B5"}
+    assert (await hermes.delivery(urgent["id"]))["robot_id"] == one.id
+    await hermes.heartbeat(two, docked=True, last_beacon="B2")
+    # Robot two sits at B2, but the oldest mail (at B4) goes before the newer one at its door.
+    assert (await hermes.request_trip(two))["leg"] == {"kind": "pickup", "to": "B4"}
+    assert (await hermes.delivery(oldest["id"]))["robot_id"] == two.id
 
 
 @pytest.fixture

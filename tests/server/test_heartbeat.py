@@ -66,3 +66,16 @@ async def test_the_lean_path_refuses_what_it_cannot_judge(hermes):
             session.scalar(select(func.count()).select_from(Event).where(Event.kind == "state"))
             == 2
         )
+
+
+async def test_an_idle_poll_with_nothing_queued_is_a_sign_of_life(hermes):
+    robot = hermes.add_robot("r1", home="B1")
+    await hermes.heartbeat(robot, docked=True, last_beacon="B1")
+    hermes.clock.advance(5.0)
+    assert await hermes.request_trip(robot) == {"instruction": "none", "retry_after_s": 2.0}
+    assert _robot_row(hermes, robot.id).last_seen_at == hermes.clock()
+    await hermes.submit(pickup="Building 3")
+    assert (await hermes.request_trip(robot))["leg"] == {"kind": "pickup", "to": "B3"}
+    other = hermes.add_robot("r2", home="B5")
+    wrong = await hermes.client.post(other.path("request_trip"), json={}, headers=robot.headers)
+    assert wrong.status_code == 403

@@ -267,7 +267,7 @@ async def run_fleet(
         )
         for i, r in enumerate(setup["robots"])
     ]
-    per_s = max(1.0, len(setup["robots"]) / 20)
+    per_s = max(0.5, len(setup["robots"]) / 100)  # 5 deliveries/s at 500 robots
     tasks.append(asyncio.create_task(feeder(conns[-1], rec, setup, stop, rng, per_s)))
     await asyncio.sleep(warmup_s)
     rec.measuring = True

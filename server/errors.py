@@ -7,6 +7,8 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import TimeoutError as SQLAlchemyTimeout
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from server.services.errors import DomainError
@@ -27,6 +29,8 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(DomainError, _domain)
     app.add_exception_handler(RequestValidationError, _validation)
     app.add_exception_handler(StarletteHTTPException, _http)
+    app.add_exception_handler(SQLAlchemyTimeout, _busy)
+    app.add_exception_handler(OperationalError, _busy)
     app.add_exception_handler(Exception, _unexpected)
 
 
@@ -54,6 +58,13 @@ async def _http(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
     return error_response(
         exc.status_code, codes.get(exc.status_code, "http_error"), str(exc.detail)
     )
+
+
+async def _busy(_request: Request, exc: Exception) -> JSONResponse:
+    log.warning("database busy or unavailable: %s", exc)
+    response = error_response(503, "database_busy", "the database is busy; retry shortly")
+    response.headers["Retry-After"] = "1"
+    return response
 
 
 async def _unexpected(_request: Request, exc: Exception) -> JSONResponse:

@@ -115,6 +115,10 @@ def cancel(*, session: Session, delivery_id: int, now: datetime) -> Delivery:
 
 
 def _locked(session: Session, delivery_id: int) -> Delivery:
+    """The delivery, locked, after its robot (robot calls lock the robot first: same order)."""
+    robot_id = session.scalar(select(Delivery.robot_id).where(Delivery.id == delivery_id))
+    if robot_id is not None:
+        session.scalars(select(Robot).where(Robot.id == robot_id).with_for_update()).first()
     delivery = session.scalars(
         select(Delivery)
         .where(Delivery.id == delivery_id)

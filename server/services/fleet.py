@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime, timedelta
 
 from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, selectinload
 
 from server.models import Delivery, Leg, Robot, Trip
 from server.services import events, trips
@@ -60,12 +60,19 @@ def _take_offline(session: Session, robot: Robot, now: datetime, timeout_s: floa
 
 def end_dwells(*, session: Session, now: datetime, settings: Settings, view: MapView) -> None:
     """Confirms loading or receipt for robots whose dwell at a dock has run out."""
-    if settings.load_dwell_s is None and settings.receipt_dwell_s is None:
-        return
-    waiting = session.scalars(
-        select(Trip)
-        .join(Leg, Leg.trip_id == Trip.id)
-        .where(Trip.status == "active", Leg.status == "arrived")
-    )
-    for trip in list(waiting):
-        trips.apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
+    for kind, dwell in (("pickup", settings.load_dwell_s), ("delivery", settings.receipt_dwell_s)):
+        if dwell is None:
+            continue
+        due = session.scalars(
+            select(Trip)
+            .join(Leg, Leg.trip_id == Trip.id)
+            .where(
+                Trip.status == "active",
+                Leg.status == "arrived",
+                Leg.kind == kind,
+                Leg.arrived_at <= now - timedelta(seconds=dwell),
+            )
+            .options(selectinload(Trip.legs))
+        )
+        for trip in list(due):
+            trips.apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)

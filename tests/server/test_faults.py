@@ -175,3 +175,32 @@ async def test_robot_events_are_logged(hermes):
         events = session.scalars(select(Event).where(Event.source == "robot")).all()
     assert [e.kind for e in events] == ["robot_bumped", "robot_error"]
     assert events[1].data["detail"] == "lidar timeout"
+
+
+async def test_a_database_that_stays_busy_is_a_503_not_a_crash(tmp_path, clock, sqlite_template):
+    import shutil
+
+    from server.settings import Settings
+    from tests.server.conftest import load_test_maze
+
+    shutil.copyfile(sqlite_template, tmp_path / "busy.db")
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path / 'busy.db'}",
+        background_sweep=False,
+        sqlite_busy_timeout_ms=200,
+    )
+    app = create_app(settings, clock=clock)
+    async with app.router.lifespan_context(app):
+        load_test_maze(app, clock)
+        robot_id, token = _make_robot(app, clock)
+        transport = httpx.ASGITransport(app=app)
+        async with httpx.AsyncClient(transport=transport, base_url="http://h") as client:
+            with app.state.session_factory() as holder:
+                holder.execute(select(Event.id)).all()  # holds SQLite's one connection
+                response = await client.post(
+                    f"/api/v1/robots/{robot_id}/beacon",
+                    json={"beacon": "I1"},
+                    headers={"Authorization": f"Bearer {token}"},
+                )
+    assert_error(response, 503, "database_busy")
+    assert response.headers["retry-after"] == "1"

@@ -47,6 +47,10 @@ STATE = {
 
 def serve(url: str, port: int) -> None:
     """Runs the real app (plus a bare endpoint for comparison) under uvicorn."""
+    import faulthandler
+    import signal
+
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1 <pid>`: stacks
     import uvicorn
 
     from server.app import create_app

@@ -63,6 +63,10 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.map_cache = MapCache()
     app.state.bus.bind(asyncio.get_running_loop())
     app.state.heartbeats = HeartbeatWriter(app, asyncio.get_running_loop())
+    # Robot calls that need the full path wait their turn here rather than as worker threads
+    # blocked on the pool: SQLite has one connection, PostgreSQL the pool's size.
+    sqlite = engine.dialect.name == "sqlite"
+    app.state.db_slots = asyncio.Semaphore(2 if sqlite else settings.db_pool_size)
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
     try:
         yield

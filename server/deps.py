@@ -7,6 +7,7 @@ from datetime import datetime
 from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Path, Request
+from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
@@ -33,7 +34,10 @@ async def get_now(request: Request) -> datetime:
 
 def get_view(request: Request, session: SessionDep) -> MapView:
     """The map in use, as routing sees it."""
-    return request.app.state.map_cache.view(session)
+    try:
+        return request.app.state.map_cache.view(session)
+    finally:
+        session.commit()  # hold no connection between worker-thread hops (see `release`)
 
 
 def bearer_token(request: Request) -> str | None:
@@ -57,7 +61,8 @@ class RobotCall:
 
     async def run(self, action: Callable[..., T], **kwargs: Any) -> T:
         """Runs `action(session=, robot=, view=, now=, **kwargs)` for the authenticated robot."""
-        return await run_in_threadpool(self._run, action, kwargs)
+        async with self.app.state.db_slots:  # queue here, not as threads blocked on the pool
+            return await run_in_threadpool(self._run, action, kwargs)
 
     async def request_trip(self, settings: Settings) -> TripStart | TripNone:
         """The next leg; an idle robot with nothing queued is answered on the lean path."""
@@ -91,6 +96,16 @@ async def get_robot_call(
 
 def get_principal(request: Request, session: SessionDep, now: NowDep) -> Principal:
     """The staff member (session cookie) or tool (API key) calling."""
+    try:
+        principal = _principal(request, session, now)
+    finally:
+        session.commit()  # hold no connection between worker-thread hops
+    if principal is None:
+        raise Unauthenticated("sign in, or send `Authorization: Bearer <API key>`")
+    return principal
+
+
+def _principal(request: Request, session: Session, now: datetime) -> Principal | None:
     token = bearer_token(request)
     if token is not None:
         principal = staff.principal_from_key(session=session, key=token)
@@ -98,12 +113,7 @@ def get_principal(request: Request, session: SessionDep, now: NowDep) -> Princip
             raise Unauthenticated("unknown API key")
         return principal
     cookie = request.cookies.get(SESSION_COOKIE)
-    principal = (
-        staff.principal_from_session(session=session, token=cookie, now=now) if cookie else None
-    )
-    if principal is None:
-        raise Unauthenticated("sign in, or send `Authorization: Bearer <API key>`")
-    return principal
+    return staff.principal_from_session(session=session, token=cookie, now=now) if cookie else None
 
 
 def get_admin(principal: Annotated[Principal, Depends(get_principal)]) -> Principal:

@@ -11,7 +11,7 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
-from server.protocol import StateReport, TripNone, TripStart
+from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
 from server.schemas import Principal
 from server.services import robots, staff, trips
 from server.services.errors import Unauthenticated
@@ -69,6 +69,13 @@ class RobotCall:
         if await self.app.state.heartbeats.poll(self.robot_id, self.token, self.now):
             return TripNone(retry_after_s=settings.retry_after_s)
         return await self.run(trips.request_trip, settings=settings)
+
+    async def beacon(self, report: BeaconReport) -> BeaconAnswer:
+        """The instruction at a beacon: the lean path when it can, else the full one."""
+        answer = await self.app.state.heartbeats.beacon(self.robot_id, self.token, report, self.now)
+        if answer is None:
+            answer = await self.run(robots.record_beacon, report=report)
+        return answer
 
     async def heartbeat(self, report: StateReport) -> None:
         """Stores a state report: the lean path when it can, else the full one."""

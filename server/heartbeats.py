@@ -12,20 +12,22 @@ from datetime import datetime
 from types import SimpleNamespace
 from typing import Any
 
-from server.protocol import StateReport
+from server.protocol import BeaconAnswer, BeaconReport, StateReport
 from server.schemas import robot_read
 from server.services import events
 from server.services.errors import DomainError
 from server.services.heartbeat import lean_heartbeat, lean_idle_poll, queue_is_empty
+from server.services.lean_beacon import lean_beacon
 
 MAX_BATCH = 64  # reports per transaction: bounds how long other writers wait behind one
 
 
 @dataclass
 class _Pending:
+    kind: str  # "state" | "beacon" | "poll" (an idle robot's `request_trip`)
     robot_id: int
     token: str
-    report: StateReport | None  # None: an idle robot's `request_trip`
+    report: Any
     now: datetime
     future: asyncio.Future
 
@@ -41,14 +43,23 @@ class HeartbeatWriter:
 
     async def poll(self, robot_id: int, token: str, now: datetime) -> bool:
         """An idle robot's `request_trip`: True if answered `none` here (nothing is queued)."""
-        return await self.store(robot_id, token, None, now)
+        return await self._submit("poll", robot_id, token, None, now)
 
-    async def store(
-        self, robot_id: int, token: str, report: StateReport | None, now: datetime
-    ) -> bool:
-        """Queues a report; True once committed on the lean path, False if it needs the full one."""
+    async def store(self, robot_id: int, token: str, report: StateReport, now: datetime) -> bool:
+        """A state report: True once committed here, False if it needs the full path."""
+        return await self._submit("state", robot_id, token, report, now)
+
+    async def beacon(
+        self, robot_id: int, token: str, report: BeaconReport, now: datetime
+    ) -> BeaconAnswer | None:
+        """A beacon report: the instruction once committed here, None for the full path."""
+        return await self._submit("beacon", robot_id, token, report, now)
+
+    async def _submit(
+        self, kind: str, robot_id: int, token: str, report: Any, now: datetime
+    ) -> Any:
         future = self._loop.create_future()
-        self._queue.put(_Pending(robot_id, token, report, now, future))
+        self._queue.put(_Pending(kind, robot_id, token, report, now, future))
         return await future
 
     def close(self) -> None:
@@ -82,7 +93,7 @@ class HeartbeatWriter:
         try:
             with self._app.state.session_factory() as session:
                 view = self._app.state.map_cache.view(session)
-                idle = any(item.report is None for item in batch) and queue_is_empty(
+                idle = any(item.kind == "poll" for item in batch) and queue_is_empty(
                     session.connection()
                 )
                 for item in batch:
@@ -94,29 +105,24 @@ class HeartbeatWriter:
             self._loop.call_soon_threadsafe(_settle, item.future, outcome)
 
     def _one(self, session: Any, view: Any, item: _Pending, queue_empty: bool) -> Any:
-        if item.report is None:
-            return queue_empty and lean_idle_poll(
-                connection=session.connection(),
-                robot_id=item.robot_id,
-                token=item.token,
-                now=item.now,
-            )
+        """One report's outcome (a DomainError is handed back to its own request)."""
+        connection = session.connection()
+        args = {"connection": connection, "robot_id": item.robot_id, "token": item.token}
+        if item.kind == "poll":
+            return queue_empty and lean_idle_poll(**args, now=item.now)
         try:
-            row = lean_heartbeat(
-                connection=session.connection(),
-                robot_id=item.robot_id,
-                token=item.token,
-                report=item.report,
-                view=view,
-                now=item.now,
-            )
+            if item.kind == "state":
+                row = lean_heartbeat(**args, report=item.report, view=view, now=item.now)
+                answer = row is not None
+            else:
+                found = lean_beacon(**args, report=item.report, view=view, now=item.now)
+                answer, row = found if found is not None else (None, None)
         except DomainError as exc:
             return exc
         if row is not None and self._app.state.bus.subscriber_count:
-            events.publish(
-                session, "robot", robot_read(SimpleNamespace(**row)).model_dump(mode="json")
-            )
-        return row is not None
+            payload = robot_read(SimpleNamespace(**row)).model_dump(mode="json")
+            events.publish(session, "robot", payload)
+        return answer
 
 
 def _settle(future: asyncio.Future, outcome: Any) -> None:

@@ -31,7 +31,7 @@ async def request_trip(_body: TripRequest, call: RobotCallDep, settings: Setting
 @router.post("/robots/{robot_id}/beacon", response_model=BeaconAnswer)
 async def beacon(report: BeaconReport, call: RobotCallDep):
     """The robot's closest beacon changed: the instruction for that intersection."""
-    return await call.run(robots.record_beacon, report=report)
+    return await call.beacon(report)
 
 
 @router.post("/robots/{robot_id}/state", response_model=Ok)

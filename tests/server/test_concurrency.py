@@ -78,3 +78,33 @@ async def test_a_delivery_being_claimed_cannot_be_claimed_twice(hermes):
     assert results["second"] is None
     backend = hermes.app.state.engine.dialect.name
     assert finished_while_locked == (backend == "postgresql")
+
+
+async def test_a_burst_of_robot_calls_does_not_starve_staff_calls(hermes):
+    """More concurrent robot calls than worker threads, with staff calls among them: each is
+    answered (no request may hold a connection while it waits for a thread)."""
+    fleet = [hermes.add_robot(f"r{i}", home=HOMES[i % 5]) for i in range(60)]
+    await asyncio.gather(
+        *(hermes.heartbeat(r, last_beacon=HOMES[i % 5]) for i, r in enumerate(fleet))
+    )
+    async with asyncio.timeout(60):
+        answers = await asyncio.gather(
+            *(
+                hermes.client.post(r.path("beacon"), json={"beacon": "I1"}, headers=r.headers)
+                for r in fleet
+            ),
+            *(hermes.client.get("/api/v1/deliveries", headers=hermes.staff) for _ in range(10)),
+            *(
+                hermes.staff_post(
+                    "/api/v1/deliveries",
+                    {
+                        "sender": "a",
+                        "recipient": "b",
+                        "pickup": BUILDINGS[i],
+                        "destination": BUILDINGS[(i + 1) % 5],
+                    },
+                )
+                for i in range(5)
+            ),
+        )
+    assert [a.status_code for a in answers] == [200] * 70 + [201] * 5

@@ -1,0 +1,171 @@
+"""The lean path of a beacon report: the robot's row and its leg read in one query, the
+instruction decided in memory, the changes written with prepared statements.
+
+It answers only robots that are online and not watched (the full path handles the rest:
+the first move of a pickup, a wrong token, a route that no longer exists)."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import JSON, Boolean, Integer, String, and_, bindparam, insert, select, update
+from sqlalchemy.engine import Connection
+
+from server.db import UTCDateTime
+from server.models import Event, Leg, Robot
+from server.navigation import NoRoute, decide
+from server.protocol import BeaconAnswer, BeaconReport
+from server.services.maps import MapView
+from server.services.staff import hash_token
+
+_ROBOTS, _LEGS, _EVENTS = Robot.__table__, Leg.__table__, Event.__table__
+_CURRENT_LEG = and_(
+    _LEGS.c.trip_id == _ROBOTS.c.trip_id, _LEGS.c.status.in_(("active", "docking", "arrived"))
+)
+_READ = (
+    select(
+        _ROBOTS.c.id,
+        _ROBOTS.c.trip_id,
+        _ROBOTS.c.online,
+        _ROBOTS.c.watch_state,
+        _ROBOTS.c.last_beacon,
+        _ROBOTS.c.previous_beacon,
+        _LEGS.c.id.label("leg_id"),
+        _LEGS.c.status.label("leg_status"),
+        _LEGS.c.to_node,
+        _LEGS.c.route,
+    )
+    .select_from(_ROBOTS.outerjoin(_LEGS, _CURRENT_LEG))
+    .where(
+        _ROBOTS.c.id == bindparam("p_id", type_=Integer()),
+        _ROBOTS.c.token_hash == bindparam("p_token_hash", type_=String()),
+    )
+)
+_MOVE = (
+    update(_ROBOTS)
+    .where(_ROBOTS.c.id == bindparam("p_id", type_=Integer()))
+    .values(
+        last_beacon=bindparam("p_beacon", type_=String()),
+        previous_beacon=bindparam("p_previous", type_=String()),
+        docked=False,
+        watch_state=bindparam("p_watch", type_=Boolean()),
+        last_seen_at=bindparam("p_now", type_=UTCDateTime()),
+    )
+    .returning(*_ROBOTS.c)
+)
+_LEG = (
+    update(_LEGS)
+    .where(_LEGS.c.id == bindparam("p_leg", type_=Integer()))
+    .values(route=bindparam("p_route", type_=JSON()), status=bindparam("p_status", type_=String()))
+)
+_LOG = insert(_EVENTS).values(
+    at=bindparam("p_at", type_=UTCDateTime()),
+    source=bindparam("p_source", type_=String()),
+    kind=bindparam("p_kind", type_=String()),
+    robot_id=bindparam("p_robot", type_=Integer()),
+    trip_id=bindparam("p_trip", type_=Integer()),
+    data=bindparam("p_data", type_=JSON()),
+)
+
+
+def lean_beacon(
+    *,
+    connection: Connection,
+    robot_id: int,
+    token: str,
+    report: BeaconReport,
+    view: MapView,
+    now: datetime,
+) -> tuple[BeaconAnswer, dict[str, Any]] | None:
+    """The instruction and the robot's new row, or None when the full path must answer."""
+    beacon = view.check_node(report.beacon, "beacon")
+    row = (
+        connection.execute(_READ, {"p_id": robot_id, "p_token_hash": hash_token(token)})
+        .mappings()
+        .first()
+    )
+    if row is None or not row["online"] or row["watch_state"]:
+        return None
+    previous = row["last_beacon"] if row["last_beacon"] != beacon else row["previous_beacon"]
+    answer, route = _answer(row, beacon, previous, view)
+    if answer is None:
+        return None
+    docking = answer.instruction == "dock"
+    robot = (
+        connection.execute(
+            _MOVE,
+            {
+                "p_id": robot_id,
+                "p_beacon": beacon,
+                "p_now": now,
+                "p_watch": docking,
+                "p_previous": row["last_beacon"]
+                if row["last_beacon"] != beacon
+                else row["previous_beacon"],
+            },
+        )
+        .mappings()
+        .one()
+    )
+    if row["leg_id"] is not None and (route != row["route"] or docking):
+        connection.execute(
+            _LEG,
+            {
+                "p_leg": row["leg_id"],
+                "p_route": route,
+                "p_status": "docking" if docking else row["leg_status"],
+            },
+        )
+    _log(connection, now, robot_id, row["trip_id"], report, answer, route, row["route"])
+    return answer, dict(robot)
+
+
+def _answer(
+    row: Any, beacon: str, previous: str | None, view: MapView
+) -> tuple[BeaconAnswer | None, list[str] | None]:
+    """The decision, as the full path makes it; (None, None) if it must go there (no route)."""
+    trip_ref = None if row["trip_id"] is None else str(row["trip_id"])
+    if row["leg_id"] is None or row["leg_status"] not in ("active", "docking"):
+        return BeaconAnswer(instruction="none", node=beacon, next=None, trip_id=trip_ref), None
+    try:
+        decision = decide(
+            view.topology, beacon=beacon, previous=previous, goal=row["to_node"], route=row["route"]
+        )
+    except NoRoute:
+        return None, None
+    answer = BeaconAnswer(
+        instruction=decision.instruction, node=beacon, next=decision.next, trip_id=trip_ref
+    )
+    return answer, decision.route
+
+
+def _log(
+    connection: Connection,
+    now: datetime,
+    robot_id: int,
+    trip_id: int | None,
+    report: BeaconReport,
+    answer: BeaconAnswer,
+    route: list[str] | None,
+    planned: list[str] | None,
+) -> None:
+    """The report, a re-planning if there was one, and the instruction, in the event log."""
+    entries = [("robot", "beacon", report.model_dump(mode="json"))]
+    if route is not None and route != planned:
+        entries.append(("server", "replanned", {"from": report.beacon, "route": route}))
+    entries.append(("server", "instruction", answer.model_dump(mode="json")))
+    connection.execute(
+        _LOG,
+        [
+            {
+                "p_at": now,
+                "p_source": source,
+                "p_kind": kind,
+                "p_robot": robot_id,
+                "p_trip": trip_id,
+                "p_data": data,
+            }
+            for source, kind, data in entries
+        ],
+    )

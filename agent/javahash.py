@@ -9,11 +9,14 @@ same order: ascending bucket `spread(h) & (capacity - 1)`, insertion order withi
 
 from __future__ import annotations
 
+import functools
 import math
 
 from .terms import ListTerm, Literal, Var
 
-_MULT = 31  # Structure.calcHashCode: 31 * h + arg, as Jason 3.2 computes it
+# Multiplier per argument. Jason sources in circulation show 7; 31 is what reproduces Jason
+# 3.2.2 traces (bench.asl agrees on every tick with 31, not with 7).
+_MULT = 31
 _MASK = 0xFFFFFFFF
 _DEFAULT_NS = 1544803905  # "default".hashCode(): every atom's hash includes its namespace
 
@@ -23,6 +26,7 @@ def _int32(x: int) -> int:
     return x - (1 << 32) if x & 0x80000000 else x
 
 
+@functools.lru_cache(maxsize=4096)
 def string_hash(s: str) -> int:
     """Java's String.hashCode over UTF-16 code units."""
     h = 0
@@ -62,7 +66,14 @@ def term_hash(t) -> int:
 
 
 def literal_hash(lit: Literal) -> int:
-    """Hash of a literal: functor and namespace, then 7*h + arg for each argument."""
+    """Hash of a literal: functor and namespace, then 31*h + arg for each argument (cached)."""
+    h = lit.jhash
+    if h is None:
+        h = lit.jhash = _literal_hash(lit)
+    return h
+
+
+def _literal_hash(lit: Literal) -> int:
     h = string_hash(lit.functor) + _DEFAULT_NS
     for a in lit.args:
         h = _MULT * h + term_hash(a)

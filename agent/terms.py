@@ -38,7 +38,7 @@ def fresh_var() -> Var:
 class Literal:
     """A predicate `~f(a1, ..., an)[annots]`; immutable once built."""
 
-    __slots__ = ("functor", "args", "annots", "neg", "ground", "_key")
+    __slots__ = ("functor", "args", "annots", "neg", "ground", "_key", "jhash")
 
     def __init__(self, functor: str, args: tuple = (), annots: tuple = (), neg: bool = False):
         self.functor = functor
@@ -47,6 +47,7 @@ class Literal:
         self.neg = neg
         self.ground = all(is_ground(a) for a in args) and all(is_ground(a) for a in annots)
         self._key = None
+        self.jhash = None  # Jason's hash code, computed on demand (agent.javahash)
 
     @property
     def arity(self) -> int:
@@ -59,8 +60,11 @@ class Literal:
         return (self.neg, self.functor, len(self.args))
 
     def with_annots(self, annots: tuple) -> Literal:
-        """A copy with other annotations."""
-        return Literal(self.functor, self.args, annots, self.neg)
+        """A copy with other annotations (structure key and hash carry over)."""
+        lit = Literal(self.functor, self.args, annots, self.neg)
+        lit._key = self._key
+        lit.jhash = self.jhash
+        return lit
 
     def without_annots(self) -> Literal:
         """A copy with no annotations."""

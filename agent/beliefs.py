@@ -36,6 +36,10 @@ class BeliefBase:
         self._entries: dict[tuple, list] = {}  # indicator -> [Literal | Rule], front first
         self._percepts = JavaHashOrder()  # structure key -> percept belief order
         self._percept_lits: dict = {}  # structure key -> the stored literal
+        self.versions: dict[tuple, int] = {}  # indicator -> changes so far (for rule caches)
+
+    def _touch(self, indicator: tuple) -> None:
+        self.versions[indicator] = self.versions.get(indicator, 0) + 1
 
     def candidates(self, indicator: tuple) -> list:
         """Facts and rules for a predicate indicator, front first (do not mutate)."""
@@ -45,6 +49,7 @@ class BeliefBase:
         """Appends a rule (rules keep source order)."""
         head = rule.head
         self._entries.setdefault(head.indicator, []).append(rule)
+        self._touch(head.indicator)
 
     def _find(self, lit: Literal):
         entries = self._entries.get(lit.indicator)
@@ -59,6 +64,7 @@ class BeliefBase:
     def add(self, lit: Literal, at_end: bool = False) -> Literal | None:
         """Adds a ground belief; returns the literal to announce (new annotations) or None."""
         old, i = self._find(lit)
+        self._touch(lit.indicator)
         if old is not None:
             old_keys = {term_key(a) for a in old.annots}
             new = tuple(a for a in lit.annots if term_key(a) not in old_keys)
@@ -98,6 +104,7 @@ class BeliefBase:
     def _remove_annots(self, old: Literal, i: int, drop: set) -> None:
         kept = tuple(a for a in old.annots if term_key(a) not in drop)
         entries = self._entries[old.indicator]
+        self._touch(old.indicator)
         if _PERCEPT_KEY in drop:
             self._percepts.discard(old.key())
             self._percept_lits.pop(old.key(), None)
@@ -127,6 +134,7 @@ class BeliefBase:
     def abolish(self, indicator: tuple, matches) -> int:
         """Removes every fact of the indicator for which `matches(lit)` holds."""
         entries = self._entries.get(indicator, [])
+        self._touch(indicator)
         gone = [b for b in entries if type(b) is Literal and matches(b)]
         for b in gone:
             self._percepts.discard(b.key())

@@ -6,7 +6,7 @@ import itertools
 from dataclasses import dataclass, field
 
 from .ast import Plan, Trigger
-from .terms import Literal, term_str
+from .terms import Literal, Var, term_str
 
 SUSPEND = "suspend"  # an internal action's answer: the intention left the queue (.wait, drops)
 
@@ -80,6 +80,13 @@ class Intention:
 
     def intends(self, goal: Literal, s: dict, unify) -> dict | None:
         """The substitution under which some adopted goal `+!g` unifies with `goal`."""
+        if _only_anonymous(goal):  # .intend(g(_, _)): functor and arity decide
+            for im in self.stack:
+                lit = im.literal
+                if (im.op == "+" and im.kind == "achieve" and lit.functor == goal.functor
+                        and len(lit.args) == len(goal.args) and not lit.neg):
+                    return s
+            return None
         for im in reversed(self.stack):
             if im.op == "+" and im.kind == "achieve":
                 s1 = dict(s)
@@ -89,6 +96,18 @@ class Intention:
 
     def __str__(self) -> str:
         return " <- ".join(term_str(im.literal) for im in reversed(self.stack))
+
+
+def _only_anonymous(goal) -> bool:
+    """True for a goal pattern whose arguments are all distinct `_` (and no annotations)."""
+    if not isinstance(goal, Literal) or goal.annots or goal.neg:
+        return False
+    seen = set()
+    for a in goal.args:
+        if type(a) is not Var or not a.anon or a in seen:
+            return False
+        seen.add(a)
+    return True
 
 
 @dataclass(slots=True, eq=False)

@@ -98,17 +98,19 @@ def spread(h: int) -> int:
 class JavaHashOrder:
     """Remembers insertion order and capacity, and iterates like a java.util.HashSet."""
 
-    __slots__ = ("_seq", "_entries", "capacity")
+    __slots__ = ("_seq", "_entries", "capacity", "_order")
 
     def __init__(self):
         self._seq = 0
         self._entries: dict = {}  # key -> (spread hash, insertion sequence)
         self.capacity = 16
+        self._order = None  # cached iteration order
 
     def add(self, key, h: int) -> None:
         """Adds `key` (with Java hash `h`) unless present."""
         if key in self._entries:
             return
+        self._order = None
         self._entries[key] = (spread(h), self._seq)
         self._seq += 1
         while len(self._entries) > self.capacity * 0.75:
@@ -116,7 +118,8 @@ class JavaHashOrder:
 
     def discard(self, key) -> None:
         """Removes `key` if present (the table never shrinks)."""
-        self._entries.pop(key, None)
+        if self._entries.pop(key, None) is not None:
+            self._order = None
 
     def __contains__(self, key) -> bool:
         return key in self._entries
@@ -126,6 +129,9 @@ class JavaHashOrder:
 
     def ordered(self) -> list:
         """The keys in Java's iteration order."""
-        mask = self.capacity - 1
-        items = sorted(self._entries.items(), key=lambda kv: (kv[1][0] & mask, kv[1][1]))
-        return [k for k, _ in items]
+        order = self._order
+        if order is None:
+            mask = self.capacity - 1
+            items = sorted(self._entries.items(), key=lambda kv: (kv[1][0] & mask, kv[1][1]))
+            order = self._order = [k for k, _ in items]
+        return order

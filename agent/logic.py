@@ -55,13 +55,45 @@ def _solve_literal(q: Literal, s: dict, agent):
             return
         if q.functor == "false":
             return
+    cache = agent.rule_cache
+    if q.indicator in cache.deps:
+        key, free = cache.key(q, s)
+        if key is not None:
+            yield from _cached(q, s, agent, key, free)
+            return
+    yield from _solve_uncached(q, s, agent)
+
+
+def _solve_uncached(q: Literal, s: dict, agent):
+    plain = q.ground and not q.annots
     for b in agent.beliefs.candidates(q.indicator):
         if type(b) is Rule:
             yield from _solve_rule(q, b, s, agent)
             continue
+        if plain:
+            if b.key() == q.key():
+                yield s
+            continue
         s1 = dict(s)
         if unify(q, b, s1):
             yield s1
+
+
+def _cached(q: Literal, s: dict, agent, key, free: list):
+    cache = agent.rule_cache
+    rows = cache.lookup(key)
+    if rows is None:
+        solutions = list(_solve_uncached(q, s, agent))
+        cache.store(key, free, solutions)
+        rows = cache.lookup(key)
+        if rows is None:
+            yield from solutions
+            return
+    for row in rows:
+        s1 = dict(s)
+        for v, value in zip(free, row, strict=True):
+            s1[v] = value
+        yield s1
 
 
 def _solve_rule(q: Literal, rule: Rule, s: dict, agent):

@@ -17,9 +17,10 @@ from . import body, failure
 from .ast import Program
 from .beliefs import SOURCE_PERCEPT, SOURCE_SELF, BeliefBase, with_source
 from .expr import FUNCTIONS
+from .firstsol import compile_first
 from .intentions import ActionExec, Event, IntendedMeans, Intention
 from .javahash import JavaHashOrder, literal_hash
-from .logic import first_solution
+from .rulecache import RuleCache, cacheable_dependencies
 from .stats import CycleRecorder
 from .stdlib import STDLIB, check_internal_actions
 from .terms import Literal
@@ -45,6 +46,7 @@ class Agent:
         self.functions["math.random"] = (None, lambda *a: self.rng.random() * (a[0] if a else 1))
         check_internal_actions(program, self.internal_actions)
         self.beliefs = BeliefBase()
+        self.rule_cache = RuleCache(cacheable_dependencies(program.rules), self.beliefs.versions)
         self.plans: dict[tuple, list] = {}
         self.events: deque[Event] = deque()
         self.running: deque[Intention] = deque()
@@ -57,6 +59,7 @@ class Agent:
         self.warnings: list[str] = []
         self.cycle = 0
         self.recorder = CycleRecorder() if record else None
+        self._contexts: dict = {}  # plan index -> compiled context
         self._percepts: tuple = ()
         self._percepts_changed = False
         self._load(program)
@@ -195,10 +198,17 @@ class Agent:
                 continue
             if plan.context is None:
                 return plan, s
-            s = first_solution(plan.context, s, self)
+            s = self.context_of(plan)(s)
             if s is not None:
                 return plan, s
         return None
+
+    def context_of(self, plan):
+        """The compiled first-solution test of a plan's context."""
+        fn = self._contexts.get(plan.index)
+        if fn is None:
+            fn = self._contexts[plan.index] = compile_first(plan.context, self)
+        return fn
 
     def adopt(self, ev: Event, plan, s: dict) -> None:
         """Pushes the chosen plan: a new intention, or on top of the event's intention."""
@@ -349,7 +359,8 @@ class Agent:
     def call_ia_in_context(self, call, s: dict):
         """Solutions of an internal action used in a context or rule body."""
         fn = self.internal_actions[call.name]
-        args = tuple(resolve(a, s, self.functions) for a in call.args)
+        fns = self.functions
+        args = tuple([resolve(a, s, fns) for a in call.args])
         result = fn(self, args, s, None)
         if result is True:
             yield s

@@ -35,17 +35,28 @@ def fresh_var() -> Var:
     return Var(f"_{next(_fresh_ids)}", True)
 
 
+def _all_ground(items: tuple) -> bool:
+    for a in items:
+        ta = type(a)
+        if ta is float or ta is str:
+            continue
+        if ta is Var or not getattr(a, "ground", True):
+            return False
+    return True
+
+
 class Literal:
     """A predicate `~f(a1, ..., an)[annots]`; immutable once built."""
 
-    __slots__ = ("functor", "args", "annots", "neg", "ground", "_key", "jhash")
+    __slots__ = ("functor", "args", "annots", "neg", "ground", "indicator", "_key", "jhash")
 
     def __init__(self, functor: str, args: tuple = (), annots: tuple = (), neg: bool = False):
         self.functor = functor
         self.args = args
         self.annots = annots
         self.neg = neg
-        self.ground = all(is_ground(a) for a in args) and all(is_ground(a) for a in annots)
+        self.ground = _all_ground(args) and (not annots or _all_ground(annots))
+        self.indicator = (neg, functor, len(args))  # the predicate indicator
         self._key = None
         self.jhash = None  # Jason's hash code, computed on demand (agent.javahash)
 
@@ -53,11 +64,6 @@ class Literal:
     def arity(self) -> int:
         """The number of arguments."""
         return len(self.args)
-
-    @property
-    def indicator(self) -> tuple:
-        """The predicate indicator: (negated, functor, arity)."""
-        return (self.neg, self.functor, len(self.args))
 
     def with_annots(self, annots: tuple) -> Literal:
         """A copy with other annotations (structure key and hash carry over)."""

@@ -1,0 +1,146 @@
+"""Formulas compiled for their first solution: plan contexts, conditions, test goals.
+
+Choosing a plan needs only the first solution of its context, in Jason's order. `compile_first`
+turns a formula into a closure `first(s) -> dict | None` that avoids the generator machinery of
+`logic.solve` wherever a part cannot offer a second, different solution: `not`, relational
+tests, internal actions used as tests, and ground queries of predicates without rules. Parts that
+can backtrack (queries that bind variables, rules, `|`) still enumerate their solutions with
+`solve`, so the answer is exactly `next(solve(f, s), None)`.
+"""
+
+from __future__ import annotations
+
+from .ast import And, IACall, Not, Or, Rel
+from .logic import _solve_literal, _solve_rel, compare, solve
+from .terms import Literal, Var
+from .unify import resolve, unify
+
+
+def _conjuncts(f, out: list) -> list:
+    if type(f) is And:
+        _conjuncts(f.left, out)
+        _conjuncts(f.right, out)
+    else:
+        out.append(f)
+    return out
+
+
+def compile_first(f, agent):
+    """A closure giving the first solution of `f` (or None), as `solve` would."""
+    if type(f) is And:
+        return _compile_and(_conjuncts(f, []), agent)
+    test = _compile_test(f, agent)
+    if test is not None:
+        return test
+    if type(f) is Or:
+        left, right = compile_first(f.left, agent), compile_first(f.right, agent)
+
+        def first_or(s):
+            r = left(s)
+            return r if r is not None else right(s)
+
+        return first_or
+    return lambda s: next(solve(f, s, agent), None)
+
+
+def _compile_test(f, agent):
+    """A closure for a part with at most one distinct solution, or None if it can backtrack."""
+    tf = type(f)
+    if tf is Not:
+        inner = compile_first(f.arg, agent)
+        return lambda s: s if inner(s) is None else None
+    if tf is Rel:
+        return _compile_rel(f, agent)
+    if tf is IACall and not any(_has_named_var(a) for a in f.args):
+        return _compile_ia(f, agent)
+    if tf is Literal and f.ground and not f.annots:
+        return _compile_ground_query(f, agent)
+    return None
+
+
+def _has_named_var(t) -> bool:
+    if type(t) is Var:
+        return not t.anon
+    if type(t) is Literal:
+        return not t.ground and (any(map(_has_named_var, t.args))
+                                 or any(map(_has_named_var, t.annots)))
+    items = getattr(t, "items", None)
+    if items is not None:
+        return any(map(_has_named_var, items)) or (t.tail is not None and _has_named_var(t.tail))
+    return any(_has_named_var(getattr(t, a)) for a in ("left", "right", "args") if hasattr(t, a))
+
+
+def _compile_rel(f: Rel, agent):
+    fns = agent.functions
+    if f.op == "=":
+        left, right = f.left, f.right
+
+        def first_unify(s):
+            s1 = dict(s)
+            return s1 if unify(resolve(left, s, fns), resolve(right, s, fns), s1) else None
+
+        return first_unify
+    if f.op == "=..":
+        return lambda s: next(_solve_rel(f, s, agent), None)
+    op, left, right = f.op, f.left, f.right
+    return lambda s: s if compare(op, resolve(left, s, fns), resolve(right, s, fns)) else None
+
+
+def _compile_ia(call: IACall, agent):
+    fn = agent.internal_actions[call.name]
+    args = call.args
+    fns = agent.functions
+
+    def first_ia(s):
+        result = fn(agent, tuple([resolve(a, s, fns) for a in args]), s, None)
+        if result is True:
+            return s
+        if not result:
+            return None
+        for s1 in result:
+            return s1
+        return None
+
+    return first_ia
+
+
+def _compile_ground_query(q: Literal, agent):
+    if q.functor == "true" and not q.args and not q.neg:
+        return lambda s: s
+    if q.functor == "false" and not q.args and not q.neg:
+        return lambda s: None
+    return lambda s: next(_solve_literal(q, s, agent), None)
+
+
+def _compile_and(parts: list, agent):
+    steps = []
+    for p in parts:
+        test = _compile_test(p, agent)
+        steps.append((True, test) if test is not None else (False, p))
+    n = len(steps)
+
+    def first_from(s, i):
+        while i < n:
+            det, part = steps[i]
+            if det:
+                s = part(s)
+                if s is None:
+                    return None
+                i += 1
+                continue
+            for s1 in _iterate(part, s, agent):
+                r = first_from(s1, i + 1)
+                if r is not None:
+                    return r
+            return None
+        return s
+
+    return lambda s: first_from(s, 0)
+
+
+def _iterate(part, s, agent):
+    if type(part) is Literal:
+        return _solve_literal(part, s, agent)
+    if type(part) is Var:
+        return solve(part, s, agent)
+    return solve(part, s, agent)

@@ -193,3 +193,27 @@ def test_print_output_and_strings(host):
     h.run()
     assert h.printed == ["x=a1b [1,2]"]
     assert h.actions == ["report(3)"]
+
+
+def test_memoised_rules_follow_belief_changes(host):
+    h = host("""
+        rate(2).
+        scaled(X, Y) :- rate(R) & Y = X * R.
+        !go.
+        +!go <- ?scaled(3, A); report(A); -+rate(5); ?scaled(3, B); report(B);
+                .count(scaled(3, _), N); report(N).
+    """)
+    h.run()
+    assert h.actions == ["report(6)", "report(15)", "report(1)"]
+
+
+def test_rules_with_internal_actions_are_not_memoised(host):
+    h = host("""
+        busy :- .intend(work).
+        !work. !check.
+        +!work <- .wait(10); done.
+        +!check : busy <- report(busy).
+        +!check <- report(idle).
+    """, clock=lambda: 0.0)
+    h.run()
+    assert h.actions == ["report(busy)"]

@@ -135,3 +135,13 @@ class JavaHashOrder:
             items = sorted(self._entries.items(), key=lambda kv: (kv[1][0] & mask, kv[1][1]))
             order = self._order = [k for k, _ in items]
         return order
+
+
+def java_set_order(literals: list, set_size: int) -> list:
+    """The literals in the order a fresh java.util.HashSet of `set_size` elements iterates them."""
+    capacity = 16
+    while set_size > capacity * 0.75:
+        capacity *= 2
+    mask = capacity - 1
+    ranked = sorted(enumerate(literals), key=lambda il: (spread(literal_hash(il[1])) & mask, il[0]))
+    return [lit for _, lit in ranked]

@@ -19,7 +19,7 @@ from .beliefs import SOURCE_PERCEPT, SOURCE_SELF, BeliefBase, with_source
 from .expr import FUNCTIONS
 from .firstsol import compile_first
 from .intentions import ActionExec, Event, IntendedMeans, Intention
-from .javahash import JavaHashOrder, literal_hash
+from .javahash import java_set_order
 from .rulecache import RuleCache, cacheable_dependencies
 from .stats import CycleRecorder
 from .stdlib import STDLIB, check_internal_actions
@@ -118,13 +118,10 @@ class Agent:
         if not self._percepts_changed:
             return
         self._percepts_changed = False
-        incoming = JavaHashOrder()
         by_key = {}
         for p in self._percepts:
-            key = p.key()
-            if key not in by_key:
-                by_key[key] = p
-                incoming.add(key, literal_hash(p))
+            by_key.setdefault(p.key(), p)
+        total = len(by_key)  # Jason's per-cycle hash set holds every percept
         bb = self.beliefs
         for old in bb.percepts_in_order():
             key = old.key()
@@ -135,10 +132,11 @@ class Agent:
             if self.has_plan_for("-", "belief", old):
                 gone = Literal(old.functor, old.args, (SOURCE_PERCEPT,), old.neg)
                 self.events.append(Event("-", "belief", gone))
-        for key in incoming.ordered():
-            p = by_key.get(key)
-            if p is not None:
-                self.add_belief(p.with_annots(p.annots + (SOURCE_PERCEPT,)), None)
+        new = list(by_key.values())
+        if len(new) > 1:
+            new = java_set_order(new, total)
+        for p in new:
+            self.add_belief(p.with_annots(p.annots + (SOURCE_PERCEPT,)), None)
 
     def add_belief(self, lit: Literal, focus: Intention | None, at_end: bool = False) -> bool:
         """Adds a belief and queues `+b` when some plan is relevant; True if it changed."""

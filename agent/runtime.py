@@ -15,11 +15,12 @@ from collections import deque
 
 from . import body, failure
 from .ast import Program
-from .beliefs import SOURCE_PERCEPT, SOURCE_SELF, BeliefBase, with_source
+from .belief_update import BeliefUpdate
+from .beliefs import SOURCE_SELF, BeliefBase, with_source
+from .circumstance import Circumstance
 from .expr import FUNCTIONS
 from .firstsol import compile_first
 from .intentions import ActionExec, Event, IntendedMeans, Intention
-from .javahash import java_set_order
 from .rulecache import RuleCache, cacheable_dependencies
 from .stats import CycleRecorder
 from .stdlib import STDLIB, check_internal_actions
@@ -29,7 +30,7 @@ from .unify import rename_free, resolve, unify
 log = logging.getLogger("agent")
 
 
-class Agent:
+class Agent(BeliefUpdate, Circumstance):
     """One AgentSpeak agent: beliefs, plans, events, intentions and its reasoning cycle."""
 
     def __init__(self, program: Program, *, name: str = "agent", rng: random.Random | None = None,
@@ -111,62 +112,6 @@ class Agent:
     def has_plan_for(self, op: str, kind: str, lit: Literal) -> bool:
         """True when some plan's trigger could be relevant to this event."""
         return (op, kind, lit.neg, lit.functor, len(lit.args)) in self.plans
-
-    # ---- sense ------------------------------------------------------------------------------
-    def sense(self) -> None:
-        """Belief update from the current percepts (Jason's BUF)."""
-        if not self._percepts_changed:
-            return
-        self._percepts_changed = False
-        by_key = {}
-        for p in self._percepts:
-            by_key.setdefault(p.key(), p)
-        total = len(by_key)  # Jason's per-cycle hash set holds every percept
-        bb = self.beliefs
-        for old in bb.percepts_in_order():
-            key = old.key()
-            if key in by_key:
-                del by_key[key]
-                continue
-            bb.remove_percept(old)
-            if self.has_plan_for("-", "belief", old):
-                gone = Literal(old.functor, old.args, (SOURCE_PERCEPT,), old.neg)
-                self.events.append(Event("-", "belief", gone))
-        new = list(by_key.values())
-        if len(new) > 1:
-            new = java_set_order(new, total)
-        for p in new:
-            self.add_belief(p.with_annots(p.annots + (SOURCE_PERCEPT,)), None)
-
-    def add_belief(self, lit: Literal, focus: Intention | None, at_end: bool = False) -> bool:
-        """Adds a belief and queues `+b` when some plan is relevant; True if it changed."""
-        added = self.beliefs.add(lit, at_end)
-        if added is None:
-            return False
-        if focus is not None or self.has_plan_for("+", "belief", added):
-            self.events.append(Event("+", "belief", added, focus))
-        return True
-
-    def delete_belief(self, lit: Literal, s: dict, focus: Intention | None) -> bool:
-        """Deletes a belief (the first that unifies) and queues `-b` (with `focus`)."""
-        removed = self.beliefs.remove(lit) if lit.ground else None
-        if removed is None:
-            removed = self._delete_unifying(lit, s)
-        if removed is None:
-            return False
-        if focus is not None or self.has_plan_for("-", "belief", removed):
-            self.events.append(Event("-", "belief", removed, focus))
-        return True
-
-    def _delete_unifying(self, lit: Literal, s: dict):
-        for b in self.beliefs.candidates(lit.indicator):
-            if type(b) is not Literal:
-                continue
-            s1 = dict(s)
-            if unify(lit, b, s1):
-                s.update(s1)
-                return self.beliefs.remove(resolve(lit, s1))
-        return None
 
     # ---- deliberate -------------------------------------------------------------------------
     def deliberate(self) -> None:
@@ -302,52 +247,6 @@ class Agent:
                 body.return_values(caller, top)
             if caller.steps:
                 caller.steps.pop()
-
-    # ---- intentions -------------------------------------------------------------------------
-    def all_intentions(self):
-        """Every intention in Jason's order: the selected event's, the selected one, those in
-        events, pending actions, waits, then the running queue."""
-        seen = set()
-        ev = self.selected_event
-        if ev is not None and ev.intention is not None:
-            seen.add(ev.intention.id)
-            yield ev.intention
-        si = self.selected_intention
-        if si is not None and si.id not in seen:
-            seen.add(si.id)
-            yield si
-        for e in list(self.events):
-            if e.intention is not None and e.intention is not si:
-                yield e.intention
-        for a in list(self.pending_actions.values()):
-            yield a.intention
-        for _, i in list(self.waiting.values()):
-            yield i
-        yield from list(self.running)
-
-    def drop_intention(self, i: Intention) -> None:
-        """Removes an intention from wherever it is (events, pending, running)."""
-        if any(e.intention is i for e in self.events):
-            self.events = deque(e for e in self.events if e.intention is not i)
-        self.pending_actions.pop(i.id, None)
-        self.waiting.pop(i.id, None)
-        if i in self.running:
-            self.running.remove(i)
-
-    def _due_waits(self) -> bool:
-        if not self.waiting:
-            return False
-        now = self.clock()
-        return any(t <= now for t, _ in self.waiting.values())
-
-    def _wake_waits(self) -> None:
-        if not self.waiting:
-            return
-        now = self.clock()
-        for iid, (t, i) in list(self.waiting.items()):
-            if t <= now:
-                del self.waiting[iid]
-                self.update_intention(i)
 
     def warn(self, message: str) -> None:
         """Records and logs a warning (a dropped intention, a failed plan)."""

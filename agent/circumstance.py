@@ -1,0 +1,56 @@
+"""Where intentions live: the selected one, events, pending actions, waits, the queue."""
+
+from __future__ import annotations
+
+from .intentions import Intention
+
+
+class Circumstance:
+    """The agent's intentions wherever they are, in Jason's order."""
+
+    def all_intentions(self):
+        """Every intention in Jason's order: the selected event's, the selected one, those in
+        events, pending actions, waits, then the running queue."""
+        seen = set()
+        ev = self.selected_event
+        if ev is not None and ev.intention is not None:
+            seen.add(ev.intention.id)
+            yield ev.intention
+        si = self.selected_intention
+        if si is not None and si.id not in seen:
+            seen.add(si.id)
+            yield si
+        for e in list(self.events):
+            if e.intention is not None and e.intention is not si:
+                yield e.intention
+        for a in list(self.pending_actions.values()):
+            yield a.intention
+        for _, i in list(self.waiting.values()):
+            yield i
+        yield from list(self.running)
+
+    def drop_intention(self, i: Intention) -> None:
+        """Removes an intention from wherever it is (events, pending, running)."""
+        if any(e.intention is i for e in self.events):
+            keep = [e for e in self.events if e.intention is not i]
+            self.events.clear()
+            self.events.extend(keep)
+        self.pending_actions.pop(i.id, None)
+        self.waiting.pop(i.id, None)
+        if i in self.running:
+            self.running.remove(i)
+
+    def _due_waits(self) -> bool:
+        if not self.waiting:
+            return False
+        now = self.clock()
+        return any(t <= now for t, _ in self.waiting.values())
+
+    def _wake_waits(self) -> None:
+        if not self.waiting:
+            return
+        now = self.clock()
+        for iid, (t, i) in list(self.waiting.items()):
+            if t <= now:
+                del self.waiting[iid]
+                self.update_intention(i)

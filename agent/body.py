@@ -142,13 +142,15 @@ def _constraint(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:
 
 
 def _if(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:
+    """Tests the first condition; an `elif` chain is a nested `if`, one test per step (Jason)."""
     im.steps.pop()
-    for cond, block in step.branches:
-        s = first_solution(cond, im.s, agent)
-        if s is not None:
-            im.s = s
-            im.steps.extend(reversed(block))
-            break
+    (cond, block), rest = step.branches[0], step.branches[1:]
+    s = first_solution(cond, im.s, agent)
+    if s is not None:
+        im.s = s
+        im.steps.extend(reversed(block))
+    elif rest:
+        im.steps.append(Step("if", None, step.loc, rest, step.orelse))
     else:
         im.steps.extend(reversed(step.orelse))
     im.steps.append(_DONE)  # consumed by update_intention, as Jason removes the `if` step

@@ -16,7 +16,7 @@ from server.protocol import BeaconAnswer, BeaconReport, StateReport
 from server.schemas import robot_read
 from server.services import events
 from server.services.errors import DomainError
-from server.services.heartbeat import lean_heartbeat, lean_idle_poll, queue_is_empty
+from server.services.heartbeat import idle_polls, queue_is_empty, store_states
 from server.services.lean_beacon import lean_beacon
 
 MAX_BATCH = 64  # reports per transaction: bounds how long other writers wait behind one
@@ -89,40 +89,86 @@ class HeartbeatWriter:
 
     def _write(self, batch: list[_Pending]) -> None:
         """One transaction for the batch; each request gets its own outcome."""
-        outcomes: list[Any] = []
+        outcomes: dict[int, Any] = {}
         try:
             with self._app.state.session_factory() as session:
                 view = self._app.state.map_cache.view(session)
                 idle = any(item.kind == "poll" for item in batch) and queue_is_empty(
                     session.connection()
                 )
-                for item in batch:
-                    outcomes.append(self._one(session, view, item, idle))
+                for segment in _segments(batch):
+                    outcomes.update(self._segment(session, view, segment, idle))
                 session.commit()
         except Exception as exc:  # the database failed: every request in the batch hears it
-            outcomes = [exc] * len(batch)
-        for item, outcome in zip(batch, outcomes, strict=True):
-            self._loop.call_soon_threadsafe(_settle, item.future, outcome)
+            outcomes = dict.fromkeys(map(id, batch), exc)
+        for item in batch:
+            self._loop.call_soon_threadsafe(_settle, item.future, outcomes[id(item)])
 
-    def _one(self, session: Any, view: Any, item: _Pending, queue_empty: bool) -> Any:
-        """One report's outcome (a DomainError is handed back to its own request)."""
-        connection = session.connection()
-        args = {"connection": connection, "robot_id": item.robot_id, "token": item.token}
-        if item.kind == "poll":
-            return queue_empty and lean_idle_poll(**args, now=item.now)
+    def _segment(
+        self, session: Any, view: Any, items: list[_Pending], queue_empty: bool
+    ) -> dict[int, Any]:
+        """Outcomes of items of distinct robots: states and polls in one statement each."""
+        outcomes: dict[int, Any] = {}
+        states = [item for item in items if item.kind == "state" and _checked(item, view, outcomes)]
+        stored = store_states(
+            session.connection(), [(i.robot_id, i.token, i.report, i.now) for i in states]
+        )
+        for item in states:
+            outcomes[id(item)] = self._publish(session, stored.get(item.robot_id))
+        polls = [item for item in items if item.kind == "poll"] if queue_empty else []
+        answered = idle_polls(session.connection(), [(i.robot_id, i.token, i.now) for i in polls])
+        for item in items:
+            if item.kind == "poll":
+                outcomes[id(item)] = item.robot_id in answered
+            elif item.kind == "beacon":
+                outcomes[id(item)] = self._beacon(session, view, item)
+        return outcomes
+
+    def _beacon(self, session: Any, view: Any, item: _Pending) -> Any:
+        """A beacon's instruction, its DomainError, or None for the full path."""
+        args = {"connection": session.connection(), "robot_id": item.robot_id}
         try:
-            if item.kind == "state":
-                row = lean_heartbeat(**args, report=item.report, view=view, now=item.now)
-                answer = row is not None
-            else:
-                found = lean_beacon(**args, report=item.report, view=view, now=item.now)
-                answer, row = found if found is not None else (None, None)
+            found = lean_beacon(
+                **args, token=item.token, report=item.report, view=view, now=item.now
+            )
         except DomainError as exc:
             return exc
+        if found is None:
+            return None
+        self._publish(session, found[1])
+        return found[0]
+
+    def _publish(self, session: Any, row: dict | None) -> bool:
+        """Queues the stream message of a stored robot row; whether there was one."""
         if row is not None and self._app.state.bus.subscriber_count:
             payload = robot_read(SimpleNamespace(**row)).model_dump(mode="json")
             events.publish(session, "robot", payload)
-        return answer
+        return row is not None
+
+
+def _checked(item: _Pending, view: Any, outcomes: dict[int, Any]) -> bool:
+    """Whether a state report's beacon is on the map (else its error is its outcome)."""
+    try:
+        if item.report.last_beacon is not None:
+            view.check_node(item.report.last_beacon, "last_beacon")
+    except DomainError as exc:
+        outcomes[id(item)] = exc
+        return False
+    return True
+
+
+def _segments(batch: list[_Pending]) -> list[list[_Pending]]:
+    """The batch cut, in order, into runs in which no robot appears twice: within a run the
+    reports touch distinct rows, so storing them together keeps each robot's order."""
+    segments: list[list[_Pending]] = [[]]
+    robots: set[int] = set()
+    for item in batch:
+        if item.robot_id in robots:
+            segments.append([])
+            robots.clear()
+        segments[-1].append(item)
+        robots.add(item.robot_id)
+    return segments
 
 
 def _settle(future: asyncio.Future, outcome: Any) -> None:

@@ -1,16 +1,18 @@
-"""The lean path of the heartbeat: one UPDATE and one INSERT for a state report that changes
-nothing but the robot's latest state (the common case, every second, from every robot).
+"""The lean path of the heartbeat, in batches: the state reports of many robots stored with one
+UPDATE and one INSERT, the idle robots' polls with one UPDATE, whatever the batch's size.
 
-The statements are built once with bound parameters: building them per call costs more than
-running them."""
+The rows travel as one JSON parameter (`jsonb_to_recordset` on PostgreSQL, `json_each` on
+SQLite), so each statement is compiled once and costs one round trip to the database. A report
+the lean path cannot judge (a wrong token, an offline robot coming back, a robot whose trip
+watches its state) matches no row and goes to the full path, exactly as one at a time did."""
 
 from __future__ import annotations
 
-from datetime import datetime
+import json
+from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import (
-    JSON,
     Boolean,
     Float,
     Integer,
@@ -19,75 +21,102 @@ from sqlalchemy import (
     bindparam,
     case,
     cast,
+    column,
     func,
     insert,
     select,
     update,
 )
+from sqlalchemy.dialects.postgresql import JSONB
 from sqlalchemy.engine import Connection
 
 from server.db import UTCDateTime
 from server.models import Delivery, Event, Robot
 from server.protocol import StateReport
-from server.services.maps import MapView
 from server.services.staff import hash_token
 
-_ROBOTS = Robot.__table__
-_EVENTS = Event.__table__
-_DELIVERIES = Delivery.__table__
+_ROBOTS, _EVENTS, _DELIVERIES = Robot.__table__, Event.__table__, Delivery.__table__
+_STATE_COLUMNS = {
+    "id": Integer(),
+    "token_hash": String(),
+    "now": UTCDateTime(),
+    "layer": String(),
+    "battery": Float(),
+    "docked": Boolean(),
+    "x": Float(),
+    "y": Float(),
+    "yaw": Float(),
+    "beacon": String(),
+}
+_POLL_COLUMNS = {"id": Integer(), "token_hash": String(), "now": UTCDateTime()}
+_SQLITE_TIME = "%Y-%m-%d %H:%M:%S.%f"  # how SQLAlchemy stores a DateTime on SQLite
 
 
-def _param(name: str, type_: Any) -> Any:
-    return bindparam(name, type_=type_)
+def _rows(dialect: str, columns: dict[str, Any]) -> Any:
+    """The batch parameter `p_batch` (a JSON array of objects) as a table `v` of `columns`."""
+    batch = bindparam("p_batch", type_=String())
+    if dialect == "postgresql":
+        fields = [column(name, type_) for name, type_ in columns.items()]
+        recordset = func.jsonb_to_recordset(cast(batch, JSONB)).table_valued(*fields)
+        return recordset.render_derived(name="v", with_types=True)
+    each = func.json_each(batch).table_valued("value")
+    fields = [func.json_extract(each.c.value, f"$.{name}").label(name) for name in columns]
+    return select(*fields).select_from(each).subquery("v")
 
 
-def _build_update() -> Any:
-    beacon = cast(_param("p_beacon", String()), String())
-    moved = and_(beacon.is_not(None), _ROBOTS.c.last_beacon.is_distinct_from(beacon))
+def _state_update(dialect: str) -> Any:
+    v = _rows(dialect, _STATE_COLUMNS).c
+    moved = and_(v.beacon.is_not(None), _ROBOTS.c.last_beacon.is_distinct_from(v.beacon))
     return (
         update(_ROBOTS)
         .where(
-            _ROBOTS.c.id == _param("p_id", Integer()),
-            _ROBOTS.c.token_hash == _param("p_token_hash", String()),
+            _ROBOTS.c.id == v.id,
+            _ROBOTS.c.token_hash == v.token_hash,
             _ROBOTS.c.online.is_(True),
             _ROBOTS.c.watch_state.is_(False),
         )
         .values(
-            last_seen_at=_param("p_now", UTCDateTime()),
-            layer=_param("p_layer", String()),
-            battery=_param("p_battery", Float()),
-            docked=_param("p_docked", Boolean()),
-            pose_x=_param("p_x", Float()),
-            pose_y=_param("p_y", Float()),
-            pose_yaw=_param("p_yaw", Float()),
+            last_seen_at=v.now,
+            layer=v.layer,
+            battery=v.battery,
+            docked=v.docked,
+            pose_x=v.x,
+            pose_y=v.y,
+            pose_yaw=v.yaw,
             previous_beacon=case((moved, _ROBOTS.c.last_beacon), else_=_ROBOTS.c.previous_beacon),
-            last_beacon=func.coalesce(beacon, _ROBOTS.c.last_beacon),
+            last_beacon=func.coalesce(v.beacon, _ROBOTS.c.last_beacon),
         )
         .returning(*_ROBOTS.c)
     )
 
 
-_UPDATE = _build_update()
+def _poll_update(dialect: str) -> Any:
+    v = _rows(dialect, _POLL_COLUMNS).c
+    return (
+        update(_ROBOTS)
+        .where(
+            _ROBOTS.c.id == v.id,
+            _ROBOTS.c.token_hash == v.token_hash,
+            _ROBOTS.c.online.is_(True),
+            _ROBOTS.c.trip_id.is_(None),
+        )
+        .values(last_seen_at=v.now)
+        .returning(_ROBOTS.c.id)
+    )
+
+
+_STATEMENTS = {
+    (kind, dialect): build(dialect)
+    for kind, build in (("state", _state_update), ("poll", _poll_update))
+    for dialect in ("postgresql", "sqlite")
+}
 _INSERT = insert(_EVENTS).values(
-    at=_param("p_at", UTCDateTime()),
+    at=bindparam("p_at", type_=UTCDateTime()),
     source="robot",
     kind="state",
-    robot_id=_param("p_robot", Integer()),
-    trip_id=_param("p_trip", Integer()),
-    data=_param("p_data", JSON()),
-)
-
-
-_POLL = (
-    update(_ROBOTS)
-    .where(
-        _ROBOTS.c.id == _param("p_id", Integer()),
-        _ROBOTS.c.token_hash == _param("p_token_hash", String()),
-        _ROBOTS.c.online.is_(True),
-        _ROBOTS.c.trip_id.is_(None),
-    )
-    .values(last_seen_at=_param("p_now", UTCDateTime()))
-    .returning(_ROBOTS.c.id)
+    robot_id=bindparam("p_robot", type_=Integer()),
+    trip_id=bindparam("p_trip", type_=Integer()),
+    data=bindparam("p_data", type_=Event.__table__.c.data.type),
 )
 _QUEUED = select(func.count()).select_from(_DELIVERIES).where(_DELIVERIES.c.status == "queued")
 
@@ -97,52 +126,66 @@ def queue_is_empty(connection: Connection) -> bool:
     return connection.execute(_QUEUED).scalar_one() == 0
 
 
-def lean_idle_poll(*, connection: Connection, robot_id: int, token: str, now: datetime) -> bool:
-    """An idle robot asking for a trip while nothing is queued: notes the sign of life.
-
-    False when the full path must answer (a wrong token, a robot offline or on a trip)."""
-    params = {"p_id": robot_id, "p_token_hash": hash_token(token), "p_now": now}
-    return connection.execute(_POLL, params).first() is not None
+def _time(dialect: str, now: datetime) -> str:
+    """A timestamp as the JSON batch carries it to each database."""
+    now = now.astimezone(UTC)
+    return now.isoformat() if dialect == "postgresql" else now.strftime(_SQLITE_TIME)
 
 
-def lean_heartbeat(
-    *,
-    connection: Connection,
-    robot_id: int,
-    token: str,
-    report: StateReport,
-    view: MapView,
-    now: datetime,
-) -> dict[str, Any] | None:
-    """Stores the report if the robot is online and its trip is not watching its state.
+def _run(connection: Connection, kind: str, rows: list[dict[str, Any]]) -> Any:
+    dialect = connection.dialect.name
+    statement = _STATEMENTS[(kind, dialect)]
+    for row in rows:
+        row["now"] = _time(dialect, row["now"])
+    return connection.execute(statement, {"p_batch": json.dumps(rows)})
 
-    Returns the robot's new row, or None when the full path must handle the report (a wrong
-    token, an offline robot coming back, a robot leaving for a pickup or docking)."""
-    if report.last_beacon is not None:
-        view.check_node(report.last_beacon, "last_beacon")
+
+def idle_polls(connection: Connection, polls: list[tuple[int, str, datetime]]) -> set[int]:
+    """Idle robots asking for a trip while nothing is queued: notes their signs of life.
+
+    `polls` are (robot id, token, time), one per robot; returns the robots answered here (the
+    others need the full path: a wrong token, a robot offline or on a trip)."""
+    if not polls:
+        return set()
+    rows = [{"id": i, "token_hash": hash_token(t), "now": now} for i, t, now in polls]
+    return {row.id for row in _run(connection, "poll", rows)}
+
+
+def store_states(
+    connection: Connection, reports: list[tuple[int, str, StateReport, datetime]]
+) -> dict[int, dict[str, Any]]:
+    """Stores state reports (one per robot) of online robots whose trip is not watching.
+
+    `reports` are (robot id, token, report, time), their beacons already checked. Returns the
+    new row of each robot stored here; the others need the full path (a wrong token, an offline
+    robot coming back, a robot leaving for a pickup or docking)."""
+    if not reports:
+        return {}
+    rows = [_state_row(*report) for report in reports]
+    stored = {row["id"]: dict(row) for row in _run(connection, "state", rows).mappings()}
+    entries = [_entry(i, stored[i], r, now) for i, _token, r, now in reports if i in stored]
+    if entries:
+        connection.execute(_INSERT, entries)
+    return stored
+
+
+def _entry(robot_id: int, row: dict[str, Any], report: StateReport, now: datetime) -> dict:
+    """The event log's entry for one stored report."""
+    data = report.model_dump(mode="json")
+    return {"p_at": now, "p_robot": robot_id, "p_trip": row["trip_id"], "p_data": data}
+
+
+def _state_row(robot_id: int, token: str, report: StateReport, now: datetime) -> dict[str, Any]:
     pose = report.pose
-    params = {
-        "p_id": robot_id,
-        "p_token_hash": hash_token(token),
-        "p_now": now,
-        "p_layer": report.layer,
-        "p_battery": report.battery,
-        "p_docked": report.docked,
-        "p_x": pose.x if pose else None,
-        "p_y": pose.y if pose else None,
-        "p_yaw": pose.yaw if pose else None,
-        "p_beacon": report.last_beacon,
+    return {
+        "id": robot_id,
+        "token_hash": hash_token(token),
+        "now": now,
+        "layer": report.layer,
+        "battery": report.battery,
+        "docked": report.docked,
+        "x": pose.x if pose else None,
+        "y": pose.y if pose else None,
+        "yaw": pose.yaw if pose else None,
+        "beacon": report.last_beacon,
     }
-    row = connection.execute(_UPDATE, params).mappings().first()
-    if row is None:
-        return None
-    connection.execute(
-        _INSERT,
-        {
-            "p_at": now,
-            "p_robot": robot_id,
-            "p_trip": row["trip_id"],
-            "p_data": report.model_dump(mode="json"),
-        },
-    )
-    return dict(row)

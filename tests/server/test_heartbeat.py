@@ -79,3 +79,51 @@ async def test_an_idle_poll_with_nothing_queued_is_a_sign_of_life(hermes):
     other = hermes.add_robot("r2", home="B5")
     wrong = await hermes.client.post(other.path("request_trip"), json={}, headers=robot.headers)
     assert wrong.status_code == 403
+
+
+async def test_a_batch_of_state_reports_is_stored_in_one_go(hermes):
+    from server.protocol import StateReport
+    from server.services.heartbeat import store_states
+
+    online, offline, other = (hermes.add_robot(f"r{i}") for i in range(3))
+    await hermes.heartbeat(online)
+    await hermes.heartbeat(other)
+    report = StateReport(layer="intersection", battery=0.3, docked=False, last_beacon="I1")
+    now = hermes.clock()
+    batch = [(online.id, online.token, report, now), (offline.id, offline.token, report, now)]
+    batch.append((other.id, online.token, report, now))  # another robot's token
+    with hermes.db() as session:
+        stored = store_states(session.connection(), batch)
+        session.commit()
+    assert list(stored) == [online.id]  # the offline one and the wrong token need the full path
+    assert (stored[online.id]["last_beacon"], stored[online.id]["previous_beacon"]) == ("I1", "B1")
+    with hermes.db() as session:
+        logged = session.scalars(select(Event).where(Event.kind == "state").order_by(Event.id))
+        assert [(e.robot_id, e.data["battery"]) for e in logged][-1] == (online.id, 0.3)
+        assert session.get(Robot, other.id).battery == 0.9
+
+
+async def test_idle_polls_in_a_batch_answer_only_idle_online_robots(hermes):
+    from server.services.heartbeat import idle_polls
+
+    idle, offline = hermes.add_robot("r1"), hermes.add_robot("r2")
+    await hermes.heartbeat(idle)
+    hermes.clock.advance(3.0)
+    now = hermes.clock()
+    with hermes.db() as session:
+        answered = idle_polls(
+            session.connection(), [(idle.id, idle.token, now), (offline.id, offline.token, now)]
+        )
+        session.commit()
+    assert answered == {idle.id}
+    assert _robot_row(hermes, idle.id).last_seen_at == now
+
+
+def test_a_batch_is_cut_where_a_robot_reports_twice():
+    from types import SimpleNamespace
+
+    from server.heartbeats import _segments
+
+    items = [SimpleNamespace(robot_id=r) for r in (1, 2, 1, 3, 3, 2)]
+    segments = [[item.robot_id for item in s] for s in _segments(items)]
+    assert segments == [[1, 2], [1, 3], [3, 2]]

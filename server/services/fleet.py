@@ -59,20 +59,40 @@ def _take_offline(session: Session, robot: Robot, now: datetime, timeout_s: floa
 
 
 def end_dwells(*, session: Session, now: datetime, settings: Settings, view: MapView) -> None:
-    """Confirms loading or receipt for robots whose dwell at a dock has run out."""
+    """Confirms loading or receipt for robots whose dwell at a dock has run out.
+
+    Each robot is locked before its trip is read or changed, as every robot call does (robot
+    first, then its legs), skipping robots locked by their own calls, which apply the dwell
+    themselves: taking the locks in another order deadlocks against those calls."""
     for kind, dwell in (("pickup", settings.load_dwell_s), ("delivery", settings.receipt_dwell_s)):
         if dwell is None:
             continue
-        due = session.scalars(
-            select(Trip)
-            .join(Leg, Leg.trip_id == Trip.id)
-            .where(
-                Trip.status == "active",
-                Leg.status == "arrived",
-                Leg.kind == kind,
-                Leg.arrived_at <= now - timedelta(seconds=dwell),
+        for trip_id, robot_id in _due(session, kind, now - timedelta(seconds=dwell)):
+            if _lock_robot(session, robot_id) is None:
+                continue
+            trip = session.get(
+                Trip, trip_id, populate_existing=True, options=[selectinload(Trip.legs)]
             )
-            .options(selectinload(Trip.legs))
-        )
-        for trip in list(due):
             trips.apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
+
+
+def _due(session: Session, kind: str, arrived_by: datetime) -> list[tuple[int, int]]:
+    """(trip, robot) of the active trips whose `kind` leg has waited at its dock long enough."""
+    rows = session.execute(
+        select(Trip.id, Trip.robot_id)
+        .join(Leg, Leg.trip_id == Trip.id)
+        .where(
+            Trip.status == "active",
+            Leg.status == "arrived",
+            Leg.kind == kind,
+            Leg.arrived_at <= arrived_by,
+        )
+    )
+    return [(trip_id, robot_id) for trip_id, robot_id in rows]
+
+
+def _lock_robot(session: Session, robot_id: int) -> Robot | None:
+    """The robot's row, locked for this transaction, or None if another one holds it."""
+    return session.scalars(
+        select(Robot).where(Robot.id == robot_id).with_for_update(skip_locked=True)
+    ).first()

@@ -70,6 +70,15 @@ def _has_named_var(t) -> bool:
     return any(_has_named_var(getattr(t, a)) for a in ("left", "right", "args") if hasattr(t, a))
 
 
+def _is_value(t) -> bool:
+    """True for a term that resolving cannot change (no expressions, no named variables)."""
+    if type(t) is Var:
+        return t.anon
+    if type(t) is Literal:
+        return all(_is_value(a) for a in t.args) and all(_is_value(a) for a in t.annots)
+    return type(t) is float or type(t) is str
+
+
 def _compile_rel(f: Rel, agent):
     fns = agent.functions
     if f.op == "=":
@@ -90,9 +99,11 @@ def _compile_ia(call: IACall, agent):
     fn = agent.internal_actions[call.name]
     args = call.args
     fns = agent.functions
+    static = all(_is_value(a) for a in args)  # nothing to resolve: values and `_` only
 
     def first_ia(s):
-        result = fn(agent, tuple([resolve(a, s, fns) for a in args]), s, None)
+        values = args if static else tuple([resolve(a, s, fns) for a in args])
+        result = fn(agent, values, s, None)
         if result is True:
             return s
         if not result:

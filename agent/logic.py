@@ -10,7 +10,7 @@ from __future__ import annotations
 from .ast import And, IACall, Not, Or, Rel, Rule
 from .expr import Arith, EvalError, Func
 from .terms import ListTerm, Literal, Var, atom, deref, fresh_var, term_key
-from .unify import resolve, unify
+from .unify import _rename, rename_free, resolve, unify
 
 
 def solve(f, s: dict, agent):
@@ -97,13 +97,26 @@ def _cached(q: Literal, s: dict, agent, key, free: list):
 
 
 def _solve_rule(q: Literal, rule: Rule, s: dict, agent):
+    """Solves a rule in a frame of its own, instead of copying it with fresh variables.
+
+    The query's arguments are resolved and their unbound variables replaced by fresh ones, so
+    no variable of the caller (possibly this very rule, one level up) meets the rule's own.
+    Each solution maps the fresh variables' values back into the caller's substitution.
+    """
     renaming: dict = {}
-    head = rename_formula(rule.head, renaming)
-    s1 = dict(s)
-    if not unify(q.without_annots(), head, s1):
-        return
-    body = rename_formula(rule.body, renaming)
-    yield from solve(body, s1, agent)
+    args = [rename_free(a, s, renaming) for a in q.args]
+    frame: dict = {}
+    for h, a in zip(rule.head.args, args, strict=True):
+        if not unify(h, a, frame):
+            return
+    for solution in solve(rule.body, frame, agent):
+        s1 = dict(s)
+        fresh: dict = {}
+        for var, stand_in in renaming.items():
+            value = resolve(stand_in, solution)
+            if value is not stand_in:
+                s1[var] = _rename(value, fresh)
+        yield s1
 
 
 def rename_formula(f, renaming: dict):

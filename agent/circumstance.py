@@ -29,6 +29,25 @@ class Circumstance:
             yield i
         yield from list(self.running)
 
+    def intention_list(self) -> list:
+        """`all_intentions` as a list (cheaper when every one is looked at)."""
+        out = []
+        ev = self.selected_event
+        si = self.selected_intention
+        if ev is not None and ev.intention is not None:
+            out.append(ev.intention)
+        if si is not None and (not out or out[0] is not si):
+            out.append(si)
+        for e in self.events:
+            if e.intention is not None and e.intention is not si:
+                out.append(e.intention)
+        for a in self.pending_actions.values():
+            out.append(a.intention)
+        for _, i in self.waiting.values():
+            out.append(i)
+        out.extend(self.running)
+        return out
+
     def drop_intention(self, i: Intention) -> None:
         """Removes an intention from wherever it is (events, pending, running)."""
         if any(e.intention is i for e in self.events):

@@ -11,7 +11,9 @@ can backtrack (queries that bind variables, rules, `|`) still enumerate their so
 from __future__ import annotations
 
 from .ast import And, IACall, Not, Or, Rel
+from .intentions import _only_anonymous
 from .logic import _solve_literal, _solve_rel, compare, solve
+from .stdlib import STDLIB
 from .terms import Literal, Var
 from .unify import resolve, unify
 
@@ -70,6 +72,31 @@ def _has_named_var(t) -> bool:
     return any(_has_named_var(getattr(t, a)) for a in ("left", "right", "args") if hasattr(t, a))
 
 
+def _compile_intend(goal, agent):
+    """`.intend(g)` with nothing to bind: true when some intention has adopted `g`."""
+
+    if not _only_anonymous(goal):
+        def first_intend(s):
+            for i in agent.intention_list():
+                if i.intends(goal, s, unify) is not None:
+                    return s
+            return None
+
+        return first_intend
+    functor, arity = goal.functor, len(goal.args)
+
+    def first_intend_functor(s):
+        for i in agent.intention_list():
+            for im in i.stack:
+                lit = im.literal
+                if (lit.functor == functor and im.kind == "achieve" and im.op == "+"
+                        and len(lit.args) == arity and not lit.neg):
+                    return s
+        return None
+
+    return first_intend_functor
+
+
 def _is_value(t) -> bool:
     """True for a term that resolving cannot change (no expressions, no named variables)."""
     if type(t) is Var:
@@ -96,6 +123,9 @@ def _compile_rel(f: Rel, agent):
 
 
 def _compile_ia(call: IACall, agent):
+    if call.name == "intend" and len(call.args) == 1 and _is_value(call.args[0]) \
+            and agent.internal_actions["intend"] is STDLIB["intend"]:
+        return _compile_intend(call.args[0], agent)
     fn = agent.internal_actions[call.name]
     args = call.args
     fns = agent.functions
@@ -120,7 +150,18 @@ def _compile_ground_query(q: Literal, agent):
         return lambda s: s
     if q.functor == "false" and not q.args and not q.neg:
         return lambda s: None
-    return lambda s: next(_solve_literal(q, s, agent), None)
+    if q.indicator in agent.rule_indicators:
+        return lambda s: next(_solve_literal(q, s, agent), None)
+    key, ind, bb = q.key(), q.indicator, agent.beliefs
+
+    def first_fact(s):
+        for b in bb.candidates(ind):
+            k = b._key
+            if (k if k is not None else b.key()) == key:
+                return s
+        return None
+
+    return first_fact
 
 
 def _compile_and(parts: list, agent):

@@ -105,7 +105,7 @@ class RuleCache:
             if not all(is_ground(x) for x in row):
                 return
             rows.append(row)
-        if len(self.answers) > 4096:
+        if len(self.answers) > 512:
             self.answers.clear()
         self.answers[key] = rows
 

@@ -48,6 +48,7 @@ class Agent(BeliefUpdate, Circumstance):
         check_internal_actions(program, self.internal_actions)
         self.beliefs = BeliefBase()
         self.rule_cache = RuleCache(cacheable_dependencies(program.rules), self.beliefs.versions)
+        self.rule_indicators = {rule.head.indicator for rule in program.rules}
         self.plans: dict[tuple, list] = {}
         self.events: deque[Event] = deque()
         self.running: deque[Intention] = deque()

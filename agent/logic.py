@@ -85,7 +85,7 @@ def _cached(q: Literal, s: dict, agent, key, free: list):
     if rows is None:
         solutions = list(_solve_uncached(q, s, agent))
         cache.store(key, free, solutions)
-        rows = cache.lookup(key)
+        rows = cache.answers.get(key)
         if rows is None:
             yield from solutions
             return

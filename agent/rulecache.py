@@ -77,10 +77,25 @@ def _closure(start: tuple, direct: dict, pure: dict):
 class RuleCache:
     """Answers of cacheable rule queries, keyed by the query's shape and the beliefs' versions."""
 
+    # A predicate whose queries rarely repeat (arguments that vary continuously, like a
+    # distance) is not worth caching: after TRIAL lookups with fewer than half hits, it is
+    # solved directly. The decision depends only on the agent's own history (deterministic).
+    TRIAL = 64
+
     def __init__(self, deps: dict[tuple, tuple], versions: dict):
-        self.deps = deps
+        self.deps = dict(deps)
         self.versions = versions
         self.answers: dict = {}
+        self._stats: dict[tuple, list] = {}  # indicator -> [lookups, hits]
+
+    def _count(self, indicator: tuple, hit: bool) -> None:
+        st = self._stats.setdefault(indicator, [0, 0])
+        st[0] += 1
+        st[1] += hit
+        if st[0] >= self.TRIAL:
+            if st[1] * 2 < st[0]:
+                self.deps.pop(indicator, None)  # stop caching this predicate
+            st[0] = st[1] = 0
 
     def key(self, q: Literal, s: dict):
         """The cache key of a query and its unbound variables, or None if not cacheable."""
@@ -95,7 +110,10 @@ class RuleCache:
         return (q.indicator, shape, tuple(versions.get(d, 0) for d in deps)), free
 
     def lookup(self, key):
-        return self.answers.get(key)
+        """The stored answers (a list of rows) or None; counts hits per predicate."""
+        rows = self.answers.get(key)
+        self._count(key[0], rows is not None)
+        return rows
 
     def store(self, key, free: list, solutions: list) -> None:
         """Stores the values each solution gives the free variables (if they are all ground)."""

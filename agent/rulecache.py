@@ -123,7 +123,7 @@ class RuleCache:
             if not all(is_ground(x) for x in row):
                 return
             rows.append(row)
-        if len(self.answers) > 512:
+        if len(self.answers) > 128:
             self.answers.clear()
         self.answers[key] = rows
 

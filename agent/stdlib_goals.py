@@ -104,11 +104,11 @@ def _succeed_goal(agent, args, s, ctx):
             continue
         if i is current:
             continue
-        if not i.stack:
-            agent.drop_intention(i)
-        elif i.top.steps:
-            i.top.steps.pop()
+        agent.drop_intention(i)  # out of waits, pending actions and events: it runs on
+        if i.stack and i.top.steps:
+            i.top.steps.pop()  # the `!g` that called the goal is done
             i.top.ret = None
+            agent.running.append(i)
             agent.clear_intention(i)
     return True
 

@@ -95,9 +95,9 @@ def resolve(t, s: dict, fns: dict = FUNCTIONS):
     tt = type(t)
     if tt is float or tt is str:
         return t
-    if t.ground and tt is Literal:
-        return t
     if tt is Literal:
+        if t.ground:
+            return t
         return Literal(
             t.functor,
             tuple([resolve(a, s, fns) for a in t.args]),

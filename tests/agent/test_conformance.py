@@ -15,7 +15,8 @@ CASES = [
         strict=True, reason="known gap: diverges at tick 672 (event order of simultaneous "
                             "percepts not yet Jason's in every case)")),
     pytest.param("features", "features-seed5", marks=pytest.mark.xfail(
-        strict=True, reason="known gap: ~96% agreement (event ordering)")),
+        strict=True, reason="known gap: 96.2% agreement; every divergence is the order of "
+                            "percepts that appear in the same cycle")),
 ]
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from . import failure
 from .ast import Step
-from .beliefs import SOURCE_SELF, with_source
+from .beliefs import SOURCE_SELF, has_source, with_source
 from .expr import EvalError
 from .intentions import SUSPEND, ActionExec, Event, IntendedMeans, Intention
 from .logic import first_solution, solve
@@ -27,7 +27,7 @@ def execute(agent, i: Intention) -> bool:
 
 
 def _achieve(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:
-    lit = _goal_literal(im, step)
+    lit = _goal_literal(agent, im, step)
     if lit is None:
         failure.fail_intention(agent, i, "body_var_without_value", "unbound goal", step)
         return False
@@ -35,17 +35,31 @@ def _achieve(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:
     return False
 
 
-def _goal_literal(im: IntendedMeans, step: Step):
+def _goal_literal(agent, im: IntendedMeans, step: Step):
+    """The event literal of `!g`/`?g`: bound, its free variables fresh, `source(self)` added."""
+    term = step.term
     renaming: dict = {}
-    lit = rename_free(step.term, im.s, renaming)
-    if not isinstance(lit, Literal):
-        return None
+    if type(term) is not Literal:
+        term = rename_free(term, im.s, renaming, agent.functions)
+        if type(term) is not Literal:
+            return None
+        im.ret = renaming
+        return with_source(term, SOURCE_SELF)
+    s, fns = im.s, agent.functions
+    args = term.args
+    if not term.ground:
+        args = tuple([_rename(resolve(a, s, fns), renaming) for a in args])
+    annots = term.annots
+    if annots and not term.ground:
+        annots = tuple([_rename(resolve(a, s, fns), renaming) for a in annots])
+    if not has_source(term):
+        annots = annots + (SOURCE_SELF,)
     im.ret = renaming
-    return with_source(lit, SOURCE_SELF)
+    return Literal(term.functor, args, annots, term.neg)
 
 
 def _achieve_nf(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:
-    lit = rename_free(step.term, im.s, {})
+    lit = rename_free(step.term, im.s, {}, agent.functions)
     agent.events.append(Event("+", "achieve", with_source(lit, SOURCE_SELF)))
     agent.update_intention(i)
     return True
@@ -58,7 +72,7 @@ def _test(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:
         agent.update_intention(i)
         return True
     if isinstance(step.term, Literal) and agent.has_plan_for("+", "test", step.term):
-        lit = _goal_literal(im, step)
+        lit = _goal_literal(agent, im, step)
         agent.events.append(Event("+", "test", lit, i))
         return False
     failure.fail_intention(agent, i, "test_goal_failed", f"failed to test '{step.term}'", step)

@@ -151,9 +151,9 @@ def evaluate(t, s: dict, fns: dict = FUNCTIONS):
     return v
 
 
-def rename_free(t, s: dict, renaming: dict):
+def rename_free(t, s: dict, renaming: dict, fns: dict = FUNCTIONS):
     """Resolves `t` and replaces its unbound variables by fresh ones, recorded in `renaming`."""
-    t = resolve(t, s)
+    t = resolve(t, s, fns)
     return _rename(t, renaming)
 
 

@@ -196,3 +196,49 @@ def _iterate(part, s, agent):
     if type(part) is Var:
         return solve(part, s, agent)
     return solve(part, s, agent)
+
+
+def compile_solutions(f, agent):
+    """A generator function giving every solution of `f`, exactly as `solve` (rule bodies).
+
+    Conjunctions are flattened; `not`, relational tests and ground fact queries (which have at
+    most one solution) are checked inline; queries of plain facts iterate the facts directly.
+    """
+    parts = _conjuncts(f, []) if type(f) is And else [f]
+    steps = []
+    for p in parts:
+        test = None if type(p) is IACall else _compile_test(p, agent)
+        steps.append((True, test) if test is not None else (False, _iterator(p, agent)))
+    n = len(steps)
+
+    def solutions_from(s, i):
+        while i < n:
+            det, part = steps[i]
+            if not det:
+                for s1 in part(s):
+                    yield from solutions_from(s1, i + 1)
+                return
+            s = part(s)
+            if s is None:
+                return
+            i += 1
+        yield s
+
+    return lambda s: solutions_from(s, 0)
+
+
+def _iterator(p, agent):
+    """The solutions of one conjunct, as a function of the substitution."""
+    if type(p) is Literal and not p.annots and p.indicator not in agent.rule_indicators:
+        bb, ind = agent.beliefs, p.indicator
+
+        def facts(s):
+            for b in bb.candidates(ind):
+                s1 = dict(s)
+                if unify(p, b, s1):
+                    yield s1
+
+        return facts
+    if type(p) is Literal:
+        return lambda s: _solve_literal(p, s, agent)
+    return lambda s: solve(p, s, agent)

@@ -109,7 +109,7 @@ def _solve_rule(q: Literal, rule: Rule, s: dict, agent):
     for h, a in zip(rule.head.args, args, strict=True):
         if not unify(h, a, frame):
             return
-    for solution in solve(rule.body, frame, agent):
+    for solution in agent.rule_body(rule)(frame):
         s1 = dict(s)
         fresh: dict = {}
         for var, stand_in in renaming.items():

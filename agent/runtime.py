@@ -19,7 +19,7 @@ from .belief_update import BeliefUpdate
 from .beliefs import SOURCE_SELF, BeliefBase, with_source
 from .circumstance import Circumstance
 from .expr import FUNCTIONS
-from .firstsol import compile_first
+from .firstsol import compile_first, compile_solutions
 from .intentions import ActionExec, Event, IntendedMeans, Intention
 from .rulecache import RuleCache, cacheable_dependencies
 from .stats import CycleRecorder
@@ -62,6 +62,7 @@ class Agent(BeliefUpdate, Circumstance):
         self.cycle = 0
         self.recorder = CycleRecorder() if record else None
         self._contexts: dict = {}  # plan index -> compiled context
+        self._rule_bodies: dict = {}  # id(rule) -> compiled body
         self._percepts: tuple = ()
         self._percepts_changed = False
         self._load(program)
@@ -146,6 +147,13 @@ class Agent(BeliefUpdate, Circumstance):
             if s is not None:
                 return plan, s
         return None
+
+    def rule_body(self, rule):
+        """The compiled solutions of a rule's body."""
+        fn = self._rule_bodies.get(id(rule))
+        if fn is None:
+            fn = self._rule_bodies[id(rule)] = compile_solutions(rule.body, self)
+        return fn
 
     def context_of(self, plan):
         """The compiled first-solution test of a plan's context."""

@@ -26,8 +26,7 @@ class Event:
 
     def key(self) -> tuple:
         """The index key of plans relevant to this event."""
-        lit = self.literal
-        return (self.op, self.kind, lit.neg, lit.functor, len(lit.args))
+        return (self.op, self.kind, self.literal.indicator)
 
     def __str__(self) -> str:
         return str(Trigger(self.op, self.kind, self.literal))

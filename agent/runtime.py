@@ -71,7 +71,7 @@ class Agent(BeliefUpdate, Circumstance):
     def _load(self, program: Program) -> None:
         for plan in program.plans:
             lit = plan.trigger.literal
-            key = (plan.trigger.op, plan.trigger.kind, lit.neg, lit.functor, len(lit.args))
+            key = (plan.trigger.op, plan.trigger.kind, lit.indicator)
             self.plans.setdefault(key, []).append(plan)
         for rule in program.rules:
             self.beliefs.add_rule(rule)
@@ -109,17 +109,18 @@ class Agent(BeliefUpdate, Circumstance):
     def idle(self) -> bool:
         """True when nothing can happen until something new arrives."""
         return not (self.events or self.running or self.feedback_queue or self._percepts_changed
-                    or self._due_waits())
+                    or (self.waiting and self._due_waits()))
 
     def has_plan_for(self, op: str, kind: str, lit: Literal) -> bool:
         """True when some plan's trigger could be relevant to this event."""
-        return (op, kind, lit.neg, lit.functor, len(lit.args)) in self.plans
+        return (op, kind, lit.indicator) in self.plans
 
     # ---- deliberate -------------------------------------------------------------------------
     def deliberate(self) -> None:
         """Selects one event (FIFO) and adopts the first applicable plan for it."""
         self.selected_event = None
-        self._wake_waits()
+        if self.waiting:
+            self._wake_waits()
         events = self.events
         while events:
             ev = events.popleft()
@@ -198,7 +199,8 @@ class Agent(BeliefUpdate, Circumstance):
         """Processes one action result, then runs one step of one intention (round-robin)."""
         self.action = None
         self.selected_intention = None
-        self._process_feedback()
+        if self.feedback_queue:
+            self._process_feedback()
         if self.running:
             i = self.selected_intention = self.running.popleft()
             if body.execute(self, i):

@@ -24,6 +24,9 @@ def execute(agent, i: Intention) -> bool:
     except EvalError as exc:
         failure.fail_intention(agent, i, "eval_error", str(exc), step)
         return False
+    except Exception as exc:  # a broken internal action must not bring the host down
+        failure.fail_intention(agent, i, "internal_error", f"{type(exc).__name__}: {exc}", step)
+        return False
 
 
 def _achieve(agent, i: Intention, im: IntendedMeans, step: Step) -> bool:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .ast import And, IACall, Loc, Not, Or, Rel
-from .expr import Arith, Func
+from .expr import BINARY, Arith, EvalError, Func
 from .lexer import AgentSyntaxError, Token
 from .terms import ListTerm, Literal, Var, atom
 
@@ -215,9 +215,10 @@ class TermParser:
 def _fold(op: str, left, right):
     """Builds an arithmetic node, computing it at once when both sides are numbers."""
     if type(left) is float and type(right) is float:
-        from .expr import BINARY
-
-        return BINARY[op](left, right)
+        try:
+            return BINARY[op](left, right)
+        except (EvalError, OverflowError):
+            pass  # e.g. 1 / 0: left for run time, where it fails its intention
     return Arith(op, left, right)
 
 

@@ -144,7 +144,12 @@ class Agent(BeliefUpdate, Circumstance):
                 continue
             if plan.context is None:
                 return plan, s
-            s = self.context_of(plan)(s)
+            try:
+                s = self.context_of(plan)(s)
+            except Exception as exc:  # e.g. 1/0 or a failing internal action in a context
+                self.warn(f"context of plan {plan.name()} at {plan.loc} could not be evaluated "
+                          f"for {ev}: {type(exc).__name__}: {exc}; plan not applicable")
+                continue
             if s is not None:
                 return plan, s
         return None

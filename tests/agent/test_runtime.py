@@ -217,3 +217,20 @@ def test_rules_with_internal_actions_are_not_memoised(host):
     """, clock=lambda: 0.0)
     h.run()
     assert h.actions == ["report(busy)"]
+
+
+def test_broken_internal_actions_and_contexts_fail_only_their_intention(host):
+    def broken(agent, args, s, ctx):
+        raise RuntimeError("sensor unplugged")
+
+    h = host("""
+        !a. !b. !c.
+        +!a <- .broken; report(never).
+        +!b : X = 1 / 0 <- report(never).
+        +!b <- report(b_fallback).
+        +!c <- report(c_runs).
+    """, internal_actions={"broken": broken})
+    h.run()
+    assert h.actions == ["report(b_fallback)", "report(c_runs)"]
+    assert any("sensor unplugged" in w and "test.asl:3" in w for w in h.agent.warnings)
+    assert any("division by zero" in w for w in h.agent.warnings)

@@ -46,8 +46,12 @@ def _replay(args) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     with open(args.percepts) as lines, (open(args.out, "w") if args.out else _stdout()) as out:
-        for tick, action in replay(agent, lines):
-            out.write(f"{tick} {action}\n")
+        try:
+            for tick, action in replay(agent, lines, source=args.percepts):
+                out.write(f"{tick} {action}\n")
+        except AgentSyntaxError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
     if args.record:
         n = agent.recorder.write_jsonl(args.record)
         print(f"wrote {n} cycle records to {args.record}", file=sys.stderr)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .lexer import AgentSyntaxError
 from .parser import parse, parse_literal
 from .runtime import Agent
 from .terms import term_str
@@ -54,11 +55,16 @@ def run_tick(agent: Agent, percepts: list):
     return None
 
 
-def replay(agent: Agent, lines, on_tick=None):
+def replay(agent: Agent, lines, on_tick=None, source: str = "<percepts>"):
     """Yields (tick, action text) for every tick that issued an action."""
     cache = PerceptCache()
     for tick, text in enumerate(lines):
-        term = run_tick(agent, cache.line(text.rstrip("\n")))
+        try:
+            percepts = cache.line(text.rstrip("\n"))
+        except AgentSyntaxError as exc:
+            message = f"bad percept: {exc.message}"
+            raise AgentSyntaxError(source, tick + 1, exc.col, message) from None
+        term = run_tick(agent, percepts)
         if on_tick is not None:
             on_tick(tick)
         if term is not None:

@@ -71,3 +71,14 @@ def test_cli_stats_summarises_and_plots(shared, tmp_path, capsys):
     assert "deliberate" in out and "p99" in out and "slowest" in out
     png = tmp_path / "cycles.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_reports_a_bad_percept_with_its_line(shared, tmp_path, capsys):
+    import hermes_cli
+
+    script = tmp_path / "bad.percepts"
+    script.write_text("facingWall(0.4,1.0)\n\nfacingWall(0.4,\n")
+    code = hermes_cli.main(["agent", "replay", str(shared / "conformance" / "hermes.asl"),
+                            str(script)])
+    assert code == 1
+    assert f"{script}:3:" in capsys.readouterr().err

@@ -13,11 +13,13 @@ from datetime import UTC, datetime
 from typing import Any
 
 from sqlalchemy import (
+    ARRAY,
     Boolean,
     Float,
     Integer,
     String,
     and_,
+    any_,
     bindparam,
     case,
     cast,
@@ -118,6 +120,11 @@ _INSERT = insert(_EVENTS).values(
     trip_id=bindparam("p_trip", type_=Integer()),
     data=bindparam("p_data", type_=Event.__table__.c.data.type),
 )
+_LOCK = (  # PostgreSQL: the batch's rows no other transaction holds, locked here
+    select(_ROBOTS.c.id)
+    .where(_ROBOTS.c.id == any_(bindparam("p_ids", type_=ARRAY(Integer()))))
+    .with_for_update(skip_locked=True)
+)
 _QUEUED = select(func.count()).select_from(_DELIVERIES).where(_DELIVERIES.c.status == "queued")
 
 
@@ -134,10 +141,19 @@ def _time(dialect: str, now: datetime) -> str:
 
 def _run(connection: Connection, kind: str, rows: list[dict[str, Any]]) -> Any:
     dialect = connection.dialect.name
-    statement = _STATEMENTS[(kind, dialect)]
+    if dialect == "postgresql":
+        rows = _unlocked(connection, rows)
     for row in rows:
         row["now"] = _time(dialect, row["now"])
-    return connection.execute(statement, {"p_batch": json.dumps(rows)})
+    return connection.execute(_STATEMENTS[(kind, dialect)], {"p_batch": json.dumps(rows)})
+
+
+def _unlocked(connection: Connection, rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The rows of robots no other transaction holds, now locked by this one: a robot whose
+    row is busy goes to the full path, which waits for it on its own worker thread, instead of
+    the whole batch waiting behind one lock. (SQLite has one writer at a time: no such rows.)"""
+    free = set(connection.execute(_LOCK, {"p_ids": [row["id"] for row in rows]}).scalars())
+    return [row for row in rows if row["id"] in free]
 
 
 def idle_polls(connection: Connection, polls: list[tuple[int, str, datetime]]) -> set[int]:

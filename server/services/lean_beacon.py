@@ -41,6 +41,8 @@ _READ = (
         _ROBOTS.c.id == bindparam("p_id", type_=Integer()),
         _ROBOTS.c.token_hash == bindparam("p_token_hash", type_=String()),
     )
+    # a robot whose row another transaction holds goes to the full path (PostgreSQL)
+    .with_for_update(of=_ROBOTS, skip_locked=True)
 )
 _MOVE = (
     update(_ROBOTS)

@@ -1,0 +1,83 @@
+"""The tables bench_server.py prints: latencies per call, CPU shares, saturation, the targets."""
+
+from __future__ import annotations
+
+import statistics
+
+CALLS = ("state", "beacon", "request_trip", "events", "submit")
+BEACON_P99_MS, STATE_SHARE = 20.0, 0.50  # the issue's targets
+
+
+def percentile(values: list[float], q: float) -> float:
+    """The q-th percentile (0..100) by nearest rank."""
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, max(0, round(q / 100 * len(ordered)) - 1))]
+
+
+def _ms(values: list[float], q: float) -> str:
+    return f"{percentile(values, q) * 1000:8.2f}" if values else f"{'-':>8}"
+
+
+def _call_rows(backend: str, robots: int, fleet: dict) -> None:
+    for kind in CALLS:
+        samples = fleet["samples"].get(kind, [])
+        if not samples:
+            continue
+        app = fleet["app"].get(kind, [])
+        rate = len(samples) / fleet["elapsed_s"]
+        print(
+            f"{backend:9} {robots:6d} {kind:13} {rate:8.1f} {_ms(samples, 50)} {_ms(samples, 99)} "
+            f"{_ms(app, 50)} {_ms(app, 99)} {fleet['errors'].get(kind, 0):6d}"
+        )
+
+
+def _fleet_notes(backend: str, robots: int, fleet: dict) -> None:
+    waits, lag, cpu = fleet["submit_to_assigned"], fleet["samples"]["(load loop lag)"], fleet["cpu"]
+    if waits:
+        print(
+            f"{backend:9} {robots:6d} {'submit->assigned':16} n={len(waits)} "
+            f"mean {statistics.mean(waits) * 1000:.0f} ms, "
+            f"p50 {percentile(waits, 50) * 1000:.0f} ms, p99 {percentile(waits, 99) * 1000:.0f} ms"
+        )
+    print(
+        f"{backend:9} {robots:6d} {'cpu (cores)':16} server {cpu['server']:.2f}, "
+        f"load process {cpu['load']:.2f}, whole machine {cpu['machine']:.2f} of 2; "
+        f"load loop lag p99 {percentile(lag, 99) * 1000:.1f} ms"
+    )
+
+
+def report(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) -> None:
+    """Prints the table of figures, then the saturation lines and the targets."""
+    print()
+    print("latencies: client = as the robot sees it; app = inside the app (from x-app-ms)")
+    print(
+        f"{'backend':9} {'robots':>6} {'call':13} {'req/s':>8} {'p50 ms':>8} {'p99 ms':>8} "
+        f"{'app p50':>8} {'app p99':>8} {'errors':>6}"
+    )
+    for backend, robots, fleet in rows:
+        _call_rows(backend, robots, fleet)
+        _fleet_notes(backend, robots, fleet)
+    print()
+    for backend, sat in saturations.items():
+        print(
+            f"{backend:9} saturation: bare endpoint {sat['bare']:.0f} req/s, "
+            f"state {sat['state']:.0f} req/s = {sat['state'] / sat['bare'] * 100:.0f}% of bare"
+            f" (load process {sat['bare_cpu']['load']:.2f} / {sat['state_cpu']['load']:.2f} "
+            f"cores, server {sat['bare_cpu']['server']:.2f} / {sat['state_cpu']['server']:.2f})"
+        )
+    _targets(rows, saturations)
+
+
+def _targets(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) -> None:
+    """One line per target and backend: met or missed, with the figure."""
+    print()
+    for backend, robots, fleet in rows:
+        beacons = fleet["samples"].get("beacon", [])
+        if robots == 500 and beacons:
+            p99 = percentile(beacons, 99) * 1000
+            verdict = "met" if p99 <= BEACON_P99_MS else "MISSED"
+            print(f"target {backend:9} beacon p99 at 500 robots <= 20 ms: {p99:.1f} ms, {verdict}")
+    for backend, sat in saturations.items():
+        share = sat["state"] / sat["bare"]
+        verdict = "met" if share >= STATE_SHARE else "MISSED"
+        print(f"target {backend:9} state >= 50% of bare: {share * 100:.0f}%, {verdict}")

@@ -22,11 +22,7 @@ class BeliefUpdate:
             by_key.setdefault(p.key(), p)
         total = len(by_key)  # Jason's per-cycle hash set holds every percept
         bb = self.beliefs
-        for old in bb.percepts_in_order():
-            key = old.key()
-            if key in by_key:
-                del by_key[key]
-                continue
+        for old in bb.vanished_percepts(by_key):
             bb.remove_percept(old)
             if self.has_plan_for("-", "belief", old):
                 gone = Literal(old.functor, old.args, (SOURCE_PERCEPT,), old.neg)

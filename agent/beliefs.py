@@ -9,7 +9,7 @@ belief when no `source(...)` remains. Percepts are tracked apart (they carry
 from __future__ import annotations
 
 from .ast import Rule
-from .javahash import JavaHashOrder, literal_hash
+from .javahash import JavaHashOrder
 from .terms import Literal, atom, term_key
 
 SOURCE_PERCEPT = Literal("source", (atom("percept"),))
@@ -85,7 +85,7 @@ class BeliefBase:
     def _track_percept(self, stored: Literal, added_annots: tuple) -> None:
         if any(term_key(a) == _PERCEPT_KEY for a in added_annots):
             key = stored.key()
-            self._percepts.add(key, literal_hash(stored))
+            self._percepts.add(key, stored)
         if stored.key() in self._percepts:
             self._percept_lits[stored.key()] = stored
 
@@ -116,6 +116,21 @@ class BeliefBase:
             del entries[i]
             if not entries:
                 del self._entries[old.indicator]
+
+    def vanished_percepts(self, present: dict) -> list[Literal]:
+        """Believed percepts whose keys are not in `present`, in Jason's percept-set order.
+
+        Keys that are still perceived are taken out of `present` (they need no addition)."""
+        gone = []
+        for key in self._percept_lits:
+            if key in present:
+                del present[key]
+            else:
+                gone.append(key)
+        if len(gone) > 1:
+            wanted = set(gone)
+            gone = [k for k in self._percepts.ordered() if k in wanted]
+        return [self._percept_lits[k] for k in gone]
 
     def percepts_in_order(self) -> list[Literal]:
         """The beliefs that came from perception, in Jason's percept-set order."""

@@ -106,12 +106,12 @@ class JavaHashOrder:
         self.capacity = 16
         self._order = None  # cached iteration order
 
-    def add(self, key, h: int) -> None:
-        """Adds `key` (with Java hash `h`) unless present."""
+    def add(self, key, lit: Literal) -> None:
+        """Adds `key` (standing for `lit`, hashed when the order is needed) unless present."""
         if key in self._entries:
             return
         self._order = None
-        self._entries[key] = (spread(h), self._seq)
+        self._entries[key] = (lit, self._seq)
         self._seq += 1
         while len(self._entries) > self.capacity * 0.75:
             self.capacity *= 2
@@ -132,7 +132,8 @@ class JavaHashOrder:
         order = self._order
         if order is None:
             mask = self.capacity - 1
-            items = sorted(self._entries.items(), key=lambda kv: (kv[1][0] & mask, kv[1][1]))
+            items = sorted(self._entries.items(),
+                           key=lambda kv: (spread(literal_hash(kv[1][0])) & mask, kv[1][1]))
             order = self._order = [k for k, _ in items]
         return order
 

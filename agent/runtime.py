@@ -24,7 +24,7 @@ from .intentions import ActionExec, Event, IntendedMeans, Intention
 from .rulecache import RuleCache, cacheable_dependencies
 from .stats import CycleRecorder
 from .stdlib import STDLIB, check_internal_actions
-from .terms import Literal
+from .terms import Literal, Var
 from .unify import rename_free, resolve, unify
 
 log = logging.getLogger("agent")
@@ -63,6 +63,7 @@ class Agent(BeliefUpdate, Circumstance):
         self.recorder = CycleRecorder() if record else None
         self._contexts: dict = {}  # plan index -> compiled context
         self._rule_bodies: dict = {}  # id(rule) -> compiled body
+        self._params: dict = {}  # plan index -> trigger variables (when plain)
         self._percepts: tuple = ()
         self._percepts_changed = False
         self._load(program)
@@ -138,10 +139,15 @@ class Agent(BeliefUpdate, Circumstance):
 
     def find_option(self, ev: Event):
         """The first relevant plan (source order) whose context holds, with its bindings."""
+        lit = ev.literal
         for plan in self.plans.get(ev.key(), ()):
-            s: dict = {}
-            if not unify(plan.trigger.literal, ev.literal, s):
-                continue
+            params = self._trigger_params(plan)
+            if params is not None:  # +g(X, Y): bind the parameters, nothing to unify
+                s = dict(zip(params, lit.args, strict=True))
+            else:
+                s = {}
+                if not unify(plan.trigger.literal, lit, s):
+                    continue
             if plan.context is None:
                 return plan, s
             try:
@@ -153,6 +159,18 @@ class Agent(BeliefUpdate, Circumstance):
             if s is not None:
                 return plan, s
         return None
+
+    def _trigger_params(self, plan):
+        """The trigger's variables when its arguments are distinct variables (else None)."""
+        key = plan.index
+        if key in self._params:
+            return self._params[key]
+        tl = plan.trigger.literal
+        params = tuple(tl.args)
+        ok = (not tl.annots and all(type(a) is Var and not a.anon for a in params)
+              and len(set(params)) == len(params))
+        self._params[key] = params if ok else None
+        return self._params[key]
 
     def rule_body(self, rule):
         """The compiled solutions of a rule's body."""

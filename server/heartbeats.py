@@ -101,8 +101,8 @@ class HeartbeatWriter:
                 session.commit()
         except Exception as exc:  # the database failed: every request in the batch hears it
             outcomes = dict.fromkeys(map(id, batch), exc)
-        for item in batch:
-            self._loop.call_soon_threadsafe(_settle, item.future, outcomes[id(item)])
+        settled = [(item.future, outcomes[id(item)]) for item in batch]
+        self._loop.call_soon_threadsafe(_settle_all, settled)  # one wake-up of the loop
 
     def _segment(
         self, session: Any, view: Any, items: list[_Pending], queue_empty: bool
@@ -169,6 +169,11 @@ def _segments(batch: list[_Pending]) -> list[list[_Pending]]:
         segments[-1].append(item)
         robots.add(item.robot_id)
     return segments
+
+
+def _settle_all(settled: list[tuple[asyncio.Future, Any]]) -> None:
+    for future, outcome in settled:
+        _settle(future, outcome)
 
 
 def _settle(future: asyncio.Future, outcome: Any) -> None:

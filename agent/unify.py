@@ -87,21 +87,23 @@ def _rest(lst: ListTerm, n: int):
 
 def resolve(t, s: dict, fns: dict = FUNCTIONS):
     """Applies `s` to `t`, evaluating arithmetic whose operands are bound."""
-    if isinstance(t, Var):
+    tt = type(t)
+    while tt is Var:
         v = s.get(t)
         if v is None:
             return t
-        return resolve(v, s, fns)
-    tt = type(t)
+        t = v
+        tt = type(t)
     if tt is float or tt is str:
         return t
     if tt is Literal:
         if t.ground:
             return t
+        annots = t.annots
         return Literal(
             t.functor,
             tuple([resolve(a, s, fns) for a in t.args]),
-            tuple([resolve(a, s, fns) for a in t.annots]),
+            tuple([resolve(a, s, fns) for a in annots]) if annots else (),
             t.neg,
         )
     if tt is ListTerm:

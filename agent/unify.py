@@ -9,23 +9,34 @@ subset of those of the second (a plan's trigger against an event, a query agains
 from __future__ import annotations
 
 from .expr import BINARY, FUNCTIONS, Arith, EvalError, Func, number
-from .terms import EMPTY_LIST, ListTerm, Literal, Var, deref, fresh_var
+from .terms import EMPTY_LIST, ListTerm, Literal, Var, fresh_var
 
 
 def unify(a, b, s: dict) -> bool:
     """Unifies `a` with `b` under `s`, extending `s`."""
-    a = deref(a, s)
-    b = deref(b, s)
+    ta = type(a)
+    while ta is Var:
+        v = s.get(a)
+        if v is None:
+            break
+        a = v
+        ta = type(a)
+    tb = type(b)
+    while tb is Var:
+        v = s.get(b)
+        if v is None:
+            break
+        b = v
+        tb = type(b)
     if a is b:
         return True
-    if isinstance(a, Var):
+    if ta is Var:
         s[a] = b
         return True
-    if isinstance(b, Var):
+    if tb is Var:
         s[b] = a
         return True
-    ta = type(a)
-    if ta is not type(b):
+    if ta is not tb:
         return False
     if ta is Literal:
         return _unify_literal(a, b, s)

@@ -49,19 +49,18 @@ def first_solution(f, s: dict, agent) -> dict | None:
 
 
 def _solve_literal(q: Literal, s: dict, agent):
+    """An iterator over the solutions of a belief query (facts and rules, Jason's order)."""
     if not q.args and not q.annots and not q.neg:
         if q.functor == "true":
-            yield s
-            return
+            return iter((s,))
         if q.functor == "false":
-            return
+            return iter(())
     cache = agent.rule_cache
     if q.indicator in cache.deps:
         key, free = cache.key(q, s)
         if key is not None:
-            yield from _cached(q, s, agent, key, free)
-            return
-    yield from _solve_uncached(q, s, agent)
+            return _cached(q, s, agent, key, free)
+    return _solve_uncached(q, s, agent)
 
 
 def _solve_uncached(q: Literal, s: dict, agent):

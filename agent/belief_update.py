@@ -31,7 +31,10 @@ class BeliefUpdate:
         if len(new) > 1:
             new = java_set_order(new, total)
         for p in new:
-            self.add_belief(p.with_annots(p.annots + (SOURCE_PERCEPT,)), None)
+            added = bb.add_percept(p) if not p.annots else bb.add(
+                p.with_annots(p.annots + (SOURCE_PERCEPT,)))
+            if added is not None and self.has_plan_for("+", "belief", added):
+                self.events.append(Event("+", "belief", added))
 
     def add_belief(self, lit: Literal, focus: Intention | None, at_end: bool = False) -> bool:
         """Adds a belief and queues `+b` when some plan is relevant; True if it changed."""

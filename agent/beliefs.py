@@ -83,7 +83,7 @@ class BeliefBase:
         return lit
 
     def _track_percept(self, stored: Literal, added_annots: tuple) -> None:
-        if any(term_key(a) == _PERCEPT_KEY for a in added_annots):
+        if any(a is SOURCE_PERCEPT or term_key(a) == _PERCEPT_KEY for a in added_annots):
             key = stored.key()
             self._percepts.add(key, stored)
         if stored.key() in self._percepts:
@@ -138,9 +138,34 @@ class BeliefBase:
 
     def remove_percept(self, lit: Literal) -> None:
         """Removes the `source(percept)` of a vanished percept."""
+        if len(lit.annots) == 1 and lit.annots[0] is SOURCE_PERCEPT:  # only perceived: unlink
+            entries = self._entries[lit.indicator]
+            for i, b in enumerate(entries):
+                if b is lit:
+                    del entries[i]
+                    if not entries:
+                        del self._entries[lit.indicator]
+                    key = lit.key()
+                    self._percepts.discard(key)
+                    del self._percept_lits[key]
+                    self._touch(lit.indicator)
+                    return
         old, i = self._find(lit)
         if old is not None:
             self._remove_annots(old, i, {_PERCEPT_KEY})
+
+    def add_percept(self, lit: Literal) -> Literal | None:
+        """Adds a percept `lit[source(percept)]`; returns the literal to announce, or None."""
+        entries = self._entries.get(lit.indicator)
+        if entries is None:  # the common case: a predicate with no belief yet
+            lit = Literal(lit.functor, lit.args, (SOURCE_PERCEPT,), lit.neg)
+            self._entries[lit.indicator] = [lit]
+            key = lit.key()
+            self._percepts.add(key, lit)
+            self._percept_lits[key] = lit
+            self._touch(lit.indicator)
+            return lit
+        return self.add(lit.with_annots(lit.annots + (SOURCE_PERCEPT,)))
 
     def is_percept(self, key) -> bool:
         """True when a percept with this structure key is believed."""

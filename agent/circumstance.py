@@ -31,6 +31,8 @@ class Circumstance:
 
     def intention_list(self) -> list:
         """`all_intentions` as a list (cheaper when every one is looked at)."""
+        if self._deliberating and self._snapshot is not None:
+            return self._snapshot
         out = []
         ev = self.selected_event
         si = self.selected_intention
@@ -46,6 +48,8 @@ class Circumstance:
         for _, i in self.waiting.values():
             out.append(i)
         out.extend(self.running)
+        if self._deliberating:
+            self._snapshot = out
         return out
 
     def drop_intention(self, i: Intention) -> None:

@@ -64,6 +64,8 @@ class Agent(BeliefUpdate, Circumstance):
         self._contexts: dict = {}  # plan index -> compiled context
         self._rule_bodies: dict = {}  # id(rule) -> compiled body
         self._params: dict = {}  # plan index -> trigger variables (when plain)
+        self._deliberating = False
+        self._snapshot: list | None = None  # intention_list() while deliberating
         self._percepts: tuple = ()
         self._percepts_changed = False
         self._load(program)
@@ -123,19 +125,28 @@ class Agent(BeliefUpdate, Circumstance):
         if self.waiting:
             self._wake_waits()
         events = self.events
-        while events:
-            ev = events.popleft()
-            self.selected_event = ev
-            option = self.find_option(ev)
-            if option is not None:
-                self.adopt(ev, *option)
-                return
-            if ev.kind != "belief":
-                failure.no_applicable_plan(self, ev)
-                return
-            if ev.intention is not None:
-                self.update_intention(ev.intention)
-                return
+        # While contexts are tested nothing moves between intentions, so the list `.intend`
+        # scans is built once (it changes only with the selected event's own intention).
+        self._deliberating = True
+        try:
+            while events:
+                ev = events.popleft()
+                self.selected_event = ev
+                if ev.intention is not None:
+                    self._snapshot = None
+                option = self.find_option(ev)
+                if option is not None:
+                    self.adopt(ev, *option)
+                    return
+                if ev.kind != "belief":
+                    failure.no_applicable_plan(self, ev)
+                    return
+                if ev.intention is not None:
+                    self.update_intention(ev.intention)
+                    return
+        finally:
+            self._deliberating = False
+            self._snapshot = None
 
     def find_option(self, ev: Event):
         """The first relevant plan (source order) whose context holds, with its bindings."""

@@ -62,7 +62,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.session_factory = _session_factory(engine, app.state.bus)
     app.state.map_cache = MapCache()
     app.state.bus.bind(asyncio.get_running_loop())
-    app.state.heartbeats = HeartbeatWriter(app, asyncio.get_running_loop())
+    _start_writers(app, sqlite=engine.dialect.name == "sqlite")
     # Robot calls that need the full path wait their turn here rather than as worker threads
     # blocked on the pool: SQLite has one connection, PostgreSQL the pool's size.
     sqlite = engine.dialect.name == "sqlite"
@@ -75,9 +75,22 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
             task.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await task
-        app.state.heartbeats.close()
+        for writer in {id(w): w for w in (app.state.heartbeats, app.state.beacons)}.values():
+            writer.close()
         app.state.bus.close()
         engine.dispose()
+
+
+def _start_writers(app: FastAPI, *, sqlite: bool) -> None:
+    """The group-commit writers: heartbeats and idle polls; beacons.
+
+    On PostgreSQL, beacons (which wait for an instruction) have their own writer and never
+    queue behind a batch of heartbeats. SQLite has one connection: a second writer would only
+    wait for it (and lose the race to the first), so one writer takes both there."""
+    loop = asyncio.get_running_loop()
+    app.state.heartbeats = HeartbeatWriter(app, loop)
+    beacons = None if sqlite else HeartbeatWriter(app, loop, name="hermes-beacons")
+    app.state.beacons = beacons or app.state.heartbeats
 
 
 def _session_factory(engine, bus: EventBus):

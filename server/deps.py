@@ -72,7 +72,7 @@ class RobotCall:
 
     async def beacon(self, report: BeaconReport) -> BeaconAnswer:
         """The instruction at a beacon: the lean path when it can, else the full one."""
-        answer = await self.app.state.heartbeats.beacon(self.robot_id, self.token, report, self.now)
+        answer = await self.app.state.beacons.beacon(self.robot_id, self.token, report, self.now)
         if answer is None:
             answer = await self.run(robots.record_beacon, report=report)
         return answer

@@ -1,6 +1,7 @@
-"""Group commit for heartbeats: one writer thread stores the pending state reports (and idle
+"""Group commit for heartbeats: a writer thread stores the pending state reports (and idle
 robots' trip requests while nothing is queued) of many robots in one transaction; each request
-is answered once its report is committed."""
+is answered once its report is committed. The app runs two writers, one for heartbeats and
+polls, one for beacons, so that an instruction never waits behind a batch of heartbeats."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from server.protocol import BeaconAnswer, BeaconReport, StateReport
 from server.schemas import robot_read
 from server.services import events
 from server.services.errors import DomainError
-from server.services.heartbeat import idle_polls, queue_is_empty, store_states
+from server.services.heartbeat import idle_polls, store_states
 from server.services.lean_beacon import lean_beacon
 
 MAX_BATCH = 64  # reports per transaction: bounds how long other writers wait behind one
@@ -35,10 +36,12 @@ class _Pending:
 class HeartbeatWriter:
     """Stores heartbeats on the lean path in batches, on one thread that lives with the app."""
 
-    def __init__(self, app: Any, loop: asyncio.AbstractEventLoop) -> None:
+    def __init__(
+        self, app: Any, loop: asyncio.AbstractEventLoop, name: str = "hermes-heartbeats"
+    ) -> None:
         self._app, self._loop = app, loop
         self._queue: queue.SimpleQueue[_Pending | None] = queue.SimpleQueue()
-        self._thread = threading.Thread(target=self._run, name="hermes-heartbeats", daemon=True)
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
     async def poll(self, robot_id: int, token: str, now: datetime) -> bool:
@@ -93,20 +96,15 @@ class HeartbeatWriter:
         try:
             with self._app.state.session_factory() as session:
                 view = self._app.state.map_cache.view(session)
-                idle = any(item.kind == "poll" for item in batch) and queue_is_empty(
-                    session.connection()
-                )
                 for segment in _segments(batch):
-                    outcomes.update(self._segment(session, view, segment, idle))
+                    outcomes.update(self._segment(session, view, segment))
                 session.commit()
         except Exception as exc:  # the database failed: every request in the batch hears it
             outcomes = dict.fromkeys(map(id, batch), exc)
         settled = [(item.future, outcomes[id(item)]) for item in batch]
         self._loop.call_soon_threadsafe(_settle_all, settled)  # one wake-up of the loop
 
-    def _segment(
-        self, session: Any, view: Any, items: list[_Pending], queue_empty: bool
-    ) -> dict[int, Any]:
+    def _segment(self, session: Any, view: Any, items: list[_Pending]) -> dict[int, Any]:
         """Outcomes of items of distinct robots: states and polls in one statement each."""
         outcomes: dict[int, Any] = {}
         states = [item for item in items if item.kind == "state" and _checked(item, view, outcomes)]
@@ -115,7 +113,7 @@ class HeartbeatWriter:
         )
         for item in states:
             outcomes[id(item)] = self._publish(session, stored.get(item.robot_id))
-        polls = [item for item in items if item.kind == "poll"] if queue_empty else []
+        polls = [item for item in items if item.kind == "poll"]
         answered = idle_polls(session.connection(), [(i.robot_id, i.token, i.now) for i in polls])
         for item in items:
             if item.kind == "poll":

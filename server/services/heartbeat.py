@@ -21,6 +21,7 @@ from sqlalchemy import (
     and_,
     bindparam,
     case,
+    exists,
     func,
     insert,
     select,
@@ -93,6 +94,7 @@ def _poll_update() -> Any:
             _ROBOTS.c.token_hash == v.token_hash,
             _ROBOTS.c.online.is_(True),
             _ROBOTS.c.trip_id.is_(None),
+            ~exists().where(_DELIVERIES.c.status == "queued"),  # else the full path assigns
         )
         .values(last_seen_at=v.now)
         .returning(_ROBOTS.c.id)
@@ -108,12 +110,6 @@ _INSERT = insert(_EVENTS).values(
     trip_id=bindparam("p_trip", type_=Integer()),
     data=bindparam("p_data", type_=Event.__table__.c.data.type),
 )
-_QUEUED = select(func.count()).select_from(_DELIVERIES).where(_DELIVERIES.c.status == "queued")
-
-
-def queue_is_empty(connection: Connection) -> bool:
-    """Whether no delivery waits for a robot."""
-    return connection.execute(_QUEUED).scalar_one() == 0
 
 
 def _run(connection: Connection, statement: Any, rows: list[dict[str, Any]]) -> Any:

@@ -61,6 +61,7 @@ _POLLS = text(
     FROM v JOIN free ON free.id = v.id
     WHERE robots.id = v.id AND robots.token_hash = v.token_hash
         AND robots.online AND robots.trip_id IS NULL
+        AND NOT EXISTS (SELECT 1 FROM deliveries WHERE deliveries.status = 'queued')
     RETURNING robots.id
     """
 )

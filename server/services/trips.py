@@ -16,6 +16,7 @@ from server.services.status import publish_robot, publish_trip, set_delivery_sta
 from server.settings import Settings
 
 UNDER_WAY = ("active", "docking")
+DISPATCH_ROUNDS = 3  # matchings tried at a submission when chosen robots are busy
 
 
 def request_trip(
@@ -64,20 +65,42 @@ def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> T
 
 
 def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
-    """Assigns queued deliveries to idle robots at once (after a submission); returns how many."""
-    candidates = _queued(session, view)
-    started = 0
-    for delivery_id, robot_id in match(candidates, _idle_robots(session), view.topology.distance):
+    """Assigns queued deliveries to idle robots at once (after a submission); returns how many.
+
+    A robot whose row another transaction holds (its own call, a batch of heartbeats) is passed
+    over, and the matching is made again without it, for a few rounds at most."""
+    queued, idle, started = _queued(session, view), _idle_robots(session), 0
+    for _round in range(DISPATCH_ROUNDS):
+        busy, settled = _dispatch_round(session, view, now, queued, idle)
+        started += sum(robot is not None for robot in settled.values())
+        queued = [d for d in queued if d.id not in settled]
+        idle = [r for r in idle if r.id not in busy and r.id not in settled.values()]
+        if not busy or not queued:
+            break
+    return started
+
+
+def _dispatch_round(
+    session: Session, view: MapView, now: datetime, queued: list, idle: list
+) -> tuple[set[int], dict[int, int | None]]:
+    """One matching: the robots found busy, and each delivery settled (its robot, or None if
+    another transaction claimed it first)."""
+    busy: set[int] = set()
+    settled: dict[int, int | None] = {}
+    for delivery_id, robot_id in match(queued, idle, view.topology.distance):
         robot = session.scalars(
             select(Robot)
             .where(Robot.id == robot_id, Robot.online.is_(True), Robot.trip_id.is_(None))
             .with_for_update(skip_locked=True)
         ).first()
-        delivery = claim_queued(session, delivery_id) if robot is not None else None
+        if robot is None:
+            busy.add(robot_id)
+            continue
+        delivery = claim_queued(session, delivery_id)
+        settled[delivery_id] = robot_id if delivery is not None else None
         if delivery is not None:
             _start_trip(session, robot, delivery, view, now)
-            started += 1
-    return started
+    return busy, settled
 
 
 def _idle_robots(session: Session) -> list[IdleRobot]:

@@ -6,6 +6,7 @@ import asyncio
 import threading
 from collections import Counter
 
+import pytest
 from sqlalchemy import select
 
 from server.models import Delivery, Robot, Trip
@@ -108,3 +109,34 @@ async def test_a_burst_of_robot_calls_does_not_starve_staff_calls(hermes):
             ),
         )
     assert [a.status_code for a in answers] == [200] * 70 + [201] * 5
+
+
+@pytest.mark.parametrize(
+    "db_url", [pytest.param("postgres", marks=pytest.mark.postgres)], indirect=True
+)
+async def test_a_submission_passes_over_a_robot_whose_row_is_busy(hermes):
+    # PostgreSQL only: on SQLite a transaction holding a row holds the whole database.
+    near, far = hermes.add_robot("near", home="B2"), hermes.add_robot("far", home="B5")
+    await hermes.heartbeat(near, docked=True, last_beacon="B2")
+    await hermes.heartbeat(far, docked=True, last_beacon="B5")
+    holding, release = threading.Event(), threading.Event()
+
+    def hold_near():
+        with hermes.db() as session:
+            session.scalars(select(Robot).where(Robot.id == near.id).with_for_update()).one()
+            holding.set()
+            release.wait(10)
+            session.commit()
+
+    holder = threading.Thread(target=hold_near)
+    holder.start()
+    assert holding.wait(10)
+    try:
+        delivery = await hermes.submit(pickup="Building 2")
+    finally:
+        release.set()
+        holder.join(10)
+    with hermes.db() as session:
+        trip = session.scalars(select(Trip)).one()
+    assert trip.robot_id == far.id and trip.delivery_id == delivery["id"]
+    assert (await hermes.delivery(delivery["id"]))["status"] == "assigned"

@@ -19,7 +19,8 @@ router = APIRouter(tags=["deliveries"], responses=ERRORS)
 def submit(body: DeliveryCreate, _who: StaffDep, session: SessionDep, view: ViewDep, now: NowDep):
     """Queues a delivery between two buildings joined by open tunnels (the answer says
     `queued`); an idle robot is assigned right after."""
-    queued = delivery_read(deliveries.submit(session=session, request=body, view=view, now=now))
+    delivery = deliveries.submit(session=session, request=body, view=view, now=now, commit=False)
+    queued = delivery_read(delivery)
     deliveries.dispatch(session=session, view=view, now=now)  # idle robots need not wait a poll
     return queued
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 
 from sqlalchemy import select
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, selectinload
 
 from server.models import Delivery, Robot, Trip
@@ -18,8 +19,11 @@ from server.settings import Settings
 CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
 
 
-def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: datetime) -> Delivery:
-    """Validates a mail request (known buildings, an open route between them) and queues it."""
+def submit(
+    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime, commit: bool = True
+) -> Delivery:
+    """Validates a mail request (known buildings, an open route between them) and queues it
+    (committed unless `commit` is False: `dispatch` then commits it with its assignment)."""
     pickup = view.node_of(request.pickup, "pickup")
     destination = view.node_of(request.destination, "destination")
     if pickup == destination:
@@ -40,13 +44,22 @@ def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: dat
     session.add(delivery)
     session.flush()
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
-    session.commit()
+    if commit:
+        session.commit()
     return delivery
 
 
 def dispatch(*, session: Session, view: MapView, now: datetime) -> int:
-    """Hands queued deliveries to idle robots now, rather than at their next poll."""
-    started = trips.dispatch_queue(session=session, view=view, now=now)
+    """Hands queued deliveries to idle robots now, rather than at their next poll, and commits.
+
+    Called in the submission's own transaction, no one sees the new delivery queued while it is
+    being assigned (idle robots' polls would all take the full path meanwhile). If assigning
+    fails, the submission still stands: the deliveries stay queued for the next poll."""
+    try:
+        with session.begin_nested():
+            started = trips.dispatch_queue(session=session, view=view, now=now)
+    except SQLAlchemyError:
+        started = 0
     session.commit()
     return started
 

@@ -97,16 +97,28 @@ class Agent(BeliefUpdate, Circumstance):
 
     def step(self) -> ActionExec | None:
         """Runs one reasoning cycle; returns the environment action issued, if any."""
-        rec = self.recorder
-        t0 = time.perf_counter_ns() if rec else 0
+        if self.recorder is not None:
+            return self._recorded_step()
+        self.cycle += 1
+        if self._percepts_changed:
+            self.sense()
+        if self.events or self.waiting:
+            self.deliberate()
+        else:
+            self.selected_event = None
+        return self.act()
+
+    def _recorded_step(self) -> ActionExec | None:
+        """One reasoning cycle, timing each stage for the cycle records."""
+        clock = time.perf_counter_ns
+        t0 = clock()
         self.cycle += 1
         self.sense()
-        t1 = time.perf_counter_ns() if rec else 0
+        t1 = clock()
         self.deliberate()
-        t2 = time.perf_counter_ns() if rec else 0
+        t2 = clock()
         action = self.act()
-        if rec:
-            rec.record(self, t1 - t0, t2 - t1, time.perf_counter_ns() - t2, action)
+        self.recorder.record(self, t1 - t0, t2 - t1, clock() - t2, action)
         return action
 
     def idle(self) -> bool:

@@ -36,10 +36,17 @@ class BeliefBase:
         self._entries: dict[tuple, list] = {}  # indicator -> [Literal | Rule], front first
         self._percepts = JavaHashOrder()  # structure key -> percept belief order
         self._percept_lits: dict = {}  # structure key -> the stored literal
-        self.versions: dict[tuple, int] = {}  # indicator -> changes so far (for rule caches)
+        # For rule caches: which cached rules read each predicate, and how often the beliefs a
+        # cached rule reads have changed (its epoch).
+        self.dependents: dict[tuple, tuple] = {}
+        self.epochs: dict[tuple, int] = {}
 
     def _touch(self, indicator: tuple) -> None:
-        self.versions[indicator] = self.versions.get(indicator, 0) + 1
+        dependents = self.dependents.get(indicator)
+        if dependents:
+            epochs = self.epochs
+            for rule in dependents:
+                epochs[rule] = epochs.get(rule, 0) + 1
 
     def candidates(self, indicator: tuple) -> list:
         """Facts and rules for a predicate indicator, front first (do not mutate)."""

@@ -75,16 +75,21 @@ def _closure(start: tuple, direct: dict, pure: dict):
 
 
 class RuleCache:
-    """Answers of cacheable rule queries, keyed by the query's shape and the beliefs' versions."""
+    """Answers of cacheable rule queries, keyed by the query's shape and the beliefs' epoch."""
 
     # A predicate whose queries rarely repeat (arguments that vary continuously, like a
     # distance) is not worth caching: after TRIAL lookups with fewer than half hits, it is
     # solved directly. The decision depends only on the agent's own history (deterministic).
     TRIAL = 64
 
-    def __init__(self, deps: dict[tuple, tuple], versions: dict):
+    def __init__(self, deps: dict[tuple, tuple], beliefs):
         self.deps = dict(deps)
-        self.versions = versions
+        self.epochs = beliefs.epochs
+        dependents: dict[tuple, list] = {}
+        for rule, reads in deps.items():
+            for ind in reads:
+                dependents.setdefault(ind, []).append(rule)
+        beliefs.dependents.update({ind: tuple(rules) for ind, rules in dependents.items()})
         self.answers: dict = {}
         self._stats: dict[tuple, list] = {}  # indicator -> [lookups, hits]
 
@@ -106,8 +111,7 @@ class RuleCache:
         shape = tuple(_shape(a, s, free) for a in q.args)
         if shape is None or None in shape:
             return None, None
-        versions = self.versions
-        return (q.indicator, shape, tuple(versions.get(d, 0) for d in deps)), free
+        return (q.indicator, shape, self.epochs.get(q.indicator, 0)), free
 
     def lookup(self, key):
         """The stored answers (a list of rows) or None; counts hits per predicate."""

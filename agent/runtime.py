@@ -47,7 +47,7 @@ class Agent(BeliefUpdate, Circumstance):
         self.functions["math.random"] = (None, lambda *a: self.rng.random() * (a[0] if a else 1))
         check_internal_actions(program, self.internal_actions)
         self.beliefs = BeliefBase()
-        self.rule_cache = RuleCache(cacheable_dependencies(program.rules), self.beliefs.versions)
+        self.rule_cache = RuleCache(cacheable_dependencies(program.rules), self.beliefs)
         self.rule_indicators = {rule.head.indicator for rule in program.rules}
         self.plans: dict[tuple, list] = {}
         self.events: deque[Event] = deque()

@@ -18,19 +18,19 @@ from .ast import Program
 from .belief_update import BeliefUpdate
 from .beliefs import SOURCE_SELF, BeliefBase, with_source
 from .circumstance import Circumstance
+from .compiled import CompiledParts
 from .expr import FUNCTIONS
-from .firstsol import compile_first, compile_solutions
 from .intentions import ActionExec, Event, IntendedMeans, Intention
 from .rulecache import RuleCache, cacheable_dependencies
 from .stats import CycleRecorder
 from .stdlib import STDLIB, check_internal_actions
-from .terms import Literal, Var
+from .terms import Literal
 from .unify import rename_free, resolve, unify
 
 log = logging.getLogger("agent")
 
 
-class Agent(BeliefUpdate, Circumstance):
+class Agent(BeliefUpdate, Circumstance, CompiledParts):
     """One AgentSpeak agent: beliefs, plans, events, intentions and its reasoning cycle."""
 
     def __init__(self, program: Program, *, name: str = "agent", rng: random.Random | None = None,
@@ -182,32 +182,6 @@ class Agent(BeliefUpdate, Circumstance):
             if s is not None:
                 return plan, s
         return None
-
-    def _trigger_params(self, plan):
-        """The trigger's variables when its arguments are distinct variables (else None)."""
-        key = plan.index
-        if key in self._params:
-            return self._params[key]
-        tl = plan.trigger.literal
-        params = tuple(tl.args)
-        ok = (not tl.annots and all(type(a) is Var and not a.anon for a in params)
-              and len(set(params)) == len(params))
-        self._params[key] = params if ok else None
-        return self._params[key]
-
-    def rule_body(self, rule):
-        """The compiled solutions of a rule's body."""
-        fn = self._rule_bodies.get(id(rule))
-        if fn is None:
-            fn = self._rule_bodies[id(rule)] = compile_solutions(rule.body, self)
-        return fn
-
-    def context_of(self, plan):
-        """The compiled first-solution test of a plan's context."""
-        fn = self._contexts.get(plan.index)
-        if fn is None:
-            fn = self._contexts[plan.index] = compile_first(plan.context, self)
-        return fn
 
     def adopt(self, ev: Event, plan, s: dict) -> None:
         """Pushes the chosen plan: a new intention, or on top of the event's intention."""

@@ -139,10 +139,6 @@ class BeliefBase:
             gone = [k for k in self._percepts.ordered() if k in wanted]
         return [self._percept_lits[k] for k in gone]
 
-    def percepts_in_order(self) -> list[Literal]:
-        """The beliefs that came from perception, in Jason's percept-set order."""
-        return [self._percept_lits[k] for k in self._percepts.ordered()]
-
     def remove_percept(self, lit: Literal) -> None:
         """Removes the `source(percept)` of a vanished percept."""
         if len(lit.annots) == 1 and lit.annots[0] is SOURCE_PERCEPT:  # only perceived: unlink
@@ -173,10 +169,6 @@ class BeliefBase:
             self._touch(lit.indicator)
             return lit
         return self.add(lit.with_annots(lit.annots + (SOURCE_PERCEPT,)))
-
-    def is_percept(self, key) -> bool:
-        """True when a percept with this structure key is believed."""
-        return key in self._percepts
 
     def abolish(self, indicator: tuple, matches) -> int:
         """Removes every fact of the indicator for which `matches(lit)` holds."""

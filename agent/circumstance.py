@@ -11,26 +11,10 @@ class Circumstance:
     def all_intentions(self):
         """Every intention in Jason's order: the selected event's, the selected one, those in
         events, pending actions, waits, then the running queue."""
-        seen = set()
-        ev = self.selected_event
-        if ev is not None and ev.intention is not None:
-            seen.add(ev.intention.id)
-            yield ev.intention
-        si = self.selected_intention
-        if si is not None and si.id not in seen:
-            seen.add(si.id)
-            yield si
-        for e in list(self.events):
-            if e.intention is not None and e.intention is not si:
-                yield e.intention
-        for a in list(self.pending_actions.values()):
-            yield a.intention
-        for _, i in list(self.waiting.values()):
-            yield i
-        yield from list(self.running)
+        return iter(self.intention_list())
 
     def intention_list(self) -> list:
-        """`all_intentions` as a list (cheaper when every one is looked at)."""
+        """The intentions of `all_intentions`, as a list."""
         if self._deliberating and self._snapshot is not None:
             return self._snapshot
         out = []

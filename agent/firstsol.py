@@ -193,8 +193,6 @@ def _compile_and(parts: list, agent):
 def _iterate(part, s, agent):
     if type(part) is Literal:
         return _solve_literal(part, s, agent)
-    if type(part) is Var:
-        return solve(part, s, agent)
     return solve(part, s, agent)
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from .ast import And, IACall, Not, Or, Rel, Rule
 from .expr import Arith, EvalError, Func
-from .terms import ListTerm, Literal, Var, atom, deref, fresh_var, term_key
+from .terms import ListTerm, Literal, Var, atom, deref, term_key
 from .unify import _rename, rename_free, resolve, unify
 
 
@@ -116,42 +116,6 @@ def _solve_rule(q: Literal, rule: Rule, s: dict, agent):
             if value is not stand_in:
                 s1[var] = _rename(value, fresh)
         yield s1
-
-
-def rename_formula(f, renaming: dict):
-    """A copy of a rule's head or body with fresh variables (one renaming per use)."""
-    tf = type(f)
-    if tf is Var:
-        v = renaming.get(f)
-        if v is None:
-            v = renaming[f] = fresh_var()
-        return v
-    if tf is Literal:
-        if f.ground:
-            return f
-        return Literal(
-            f.functor,
-            tuple([rename_formula(a, renaming) for a in f.args]),
-            tuple([rename_formula(a, renaming) for a in f.annots]),
-            f.neg,
-        )
-    if tf is And or tf is Or:
-        return tf(rename_formula(f.left, renaming), rename_formula(f.right, renaming))
-    if tf is Not:
-        return Not(rename_formula(f.arg, renaming))
-    if tf is Rel:
-        return Rel(f.op, rename_formula(f.left, renaming), rename_formula(f.right, renaming))
-    if tf is IACall:
-        return IACall(f.name, tuple([rename_formula(a, renaming) for a in f.args]), f.loc)
-    if tf is Arith:
-        right = None if f.right is None else rename_formula(f.right, renaming)
-        return Arith(f.op, rename_formula(f.left, renaming), right)
-    if tf is Func:
-        return Func(f.name, tuple([rename_formula(a, renaming) for a in f.args]))
-    if tf is ListTerm:
-        tail = None if f.tail is None else rename_formula(f.tail, renaming)
-        return ListTerm(tuple([rename_formula(a, renaming) for a in f.items]), tail)
-    return f
 
 
 def _solve_rel(f: Rel, s: dict, agent):

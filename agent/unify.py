@@ -156,14 +156,6 @@ def _eval_func(t: Func, s: dict, fns: dict):
     return float(fn(*[number(a, t) for a in args]))
 
 
-def evaluate(t, s: dict, fns: dict = FUNCTIONS):
-    """Resolves `t` and insists that no arithmetic is left unevaluated."""
-    v = resolve(t, s, fns)
-    if isinstance(v, (Arith, Func)):
-        raise EvalError(f"cannot evaluate {v!r}: unbound variables")
-    return v
-
-
 def rename_free(t, s: dict, renaming: dict, fns: dict = FUNCTIONS):
     """Resolves `t` and replaces its unbound variables by fresh ones, recorded in `renaming`."""
     t = resolve(t, s, fns)

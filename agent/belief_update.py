@@ -12,6 +12,10 @@ from .unify import resolve, unify
 class BeliefUpdate:
     """The part of the agent that keeps beliefs in step with perception (Jason's BUF, BRF)."""
 
+    # A host may reorder the `+p` events of percepts that appear in the same cycle: a callable
+    # taking them in Jason's order and returning them in another (agent.orderprobe uses it).
+    percept_event_order = None
+
     def sense(self) -> None:
         """Belief update from the current percepts (Jason's BUF)."""
         if not self._percepts_changed:
@@ -30,11 +34,15 @@ class BeliefUpdate:
         new = list(by_key.values())
         if len(new) > 1:
             new = java_set_order(new, total)
+        added_events = []
         for p in new:
             added = bb.add_percept(p) if not p.annots else bb.add(
                 p.with_annots(p.annots + (SOURCE_PERCEPT,)))
             if added is not None and self.has_plan_for("+", "belief", added):
-                self.events.append(Event("+", "belief", added))
+                added_events.append(Event("+", "belief", added))
+        if self.percept_event_order is not None and len(added_events) > 1:
+            added_events = self.percept_event_order(added_events)
+        self.events.extend(added_events)
 
     def add_belief(self, lit: Literal, focus: Intention | None, at_end: bool = False) -> bool:
         """Adds a belief and queues `+b` when some plan is relevant; True if it changed."""

@@ -7,7 +7,7 @@ import sys
 
 
 def register(subparsers) -> None:
-    """Adds `hermes agent replay|stats` to the console script."""
+    """Adds `hermes agent replay|stats|probe-order` to the console script."""
     agent = subparsers.add_parser("agent", help="the AgentSpeak interpreter",
                                   description="Run and inspect AgentSpeak (Jason dialect) agents.")
     sub = agent.add_subparsers(dest="agent_command", metavar="SUBCOMMAND")
@@ -31,6 +31,21 @@ def register(subparsers) -> None:
                                      "RECORDS with .png)")
     stats.add_argument("--slowest", type=int, default=5, help="how many slowest cycles to list")
     stats.set_defaults(handler=_stats)
+    probe = sub.add_parser(
+        "probe-order", help="find which orders of simultaneous percepts reproduce a trace",
+        description="Replays a perception script against a reference trace (e.g. Jason's). At "
+                    "every cycle where several percepts appear together, tries each order of "
+                    "their +p events in a forked copy that runs ahead, keeps the order that "
+                    "agrees longest, and reports where the order decided the outcome. 100%% "
+                    "agreement means every other part of the semantics matched the reference.")
+    probe.add_argument("program", help="the agent program (.asl)")
+    probe.add_argument("percepts", help="the perception script")
+    probe.add_argument("reference", help="the reference trace ('<tick> <action>' lines)")
+    probe.add_argument("--window", type=int, default=40,
+                       help="ticks each candidate order replays ahead (default 40)")
+    probe.add_argument("--show", type=int, default=10, help="how many decisive cycles to list")
+    probe.add_argument("--json", help="write every decision here as JSON")
+    probe.set_defaults(handler=_probe)
     agent.set_defaults(handler=lambda args: agent.print_help() or 2)
 
 
@@ -55,6 +70,38 @@ def _replay(args) -> int:
     if args.record:
         n = agent.recorder.write_jsonl(args.record)
         print(f"wrote {n} cycle records to {args.record}", file=sys.stderr)
+    return 0
+
+
+def _probe(args) -> int:
+    import json
+
+    from .orderprobe import probe, read_trace
+    from .replay import load_agent
+
+    agent = load_agent(args.program, output=lambda text: None)
+    with open(args.percepts) as f:
+        lines = f.read().splitlines()
+    result = probe(agent, lines, read_trace(args.reference), window=args.window)
+    decisive = result.decisive
+    print(f"{args.program} on {args.percepts} against {args.reference}")
+    print(f"cycles with simultaneous +p events: {len(result.decisions)}; "
+          f"where their order decided the outcome: {len(decisive)}")
+    if decisive:
+        jason = sum(d.jason_order_agrees for d in decisive)
+        arrival = sum(d.arrival_order_agrees for d in decisive)
+        print(f"  there, Jason's hash-set order agrees at {jason}, the arrival order at {arrival}")
+    pct = 100.0 * result.agreed / result.compared if result.compared else 100.0
+    print(f"agreement with the best orders: {result.agreed}/{result.compared} action ticks "
+          f"({pct:.2f}%)")
+    for d in decisive[: args.show]:
+        best = " < ".join(d.events[i] for i in d.agreeing[0])
+        print(f"  tick {d.tick}: {best}")
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump([{"tick": d.tick, "events": d.events, "arrival": d.arrival,
+                        "agreeing": d.agreeing, "decisive": d.decisive}
+                       for d in result.decisions], out, indent=1)
     return 0
 
 

@@ -14,9 +14,10 @@ import math
 
 from .terms import ListTerm, Literal, Var
 
-# Multiplier per argument. Jason sources in circulation show 7; 31 is what reproduces Jason
-# 3.2.2 traces (bench.asl agrees on every tick with 31, not with 7).
-_MULT = 31
+# Multiplier per argument, as in Jason's Structure.calcHashCode. (An earlier release shipped 31
+# because it happened to fit one conformance trace; across all three traces no multiplier, and
+# no hash at all, predicts the order Jason's traces show: see bench/percept_order_probe.py.)
+_MULT = 7
 _MASK = 0xFFFFFFFF
 _DEFAULT_NS = 1544803905  # "default".hashCode(): every atom's hash includes its namespace
 
@@ -66,7 +67,7 @@ def term_hash(t) -> int:
 
 
 def literal_hash(lit: Literal) -> int:
-    """Hash of a literal: functor and namespace, then 31*h + arg for each argument (cached)."""
+    """Hash of a literal: functor and namespace, then 7*h + arg for each argument (cached)."""
     h = lit.jhash
     if h is None:
         h = lit.jhash = _literal_hash(lit)

@@ -61,22 +61,30 @@ def memory_per_agent(program: Path, lines: list[str], n: int = 50) -> float:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shared", default=os.environ.get("HERMES_SHARED", "../shared"))
-    parser.add_argument("--repeat", type=int, default=3, help="replays; the best is reported")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="replays (default 5): the one with the lowest median is reported, "
+                             "and each tick's fastest time over all of them")
     args = parser.parse_args()
     conf = Path(args.shared) / "conformance"
     program, lines = conf / "hermes.asl", (conf / "hermes-seed1.percepts").read_text().splitlines()
-    best = None
+    runs = []
     for r in range(args.repeat):
         ticks, _ = replay_timed(program, lines)
         print(f"replay {r + 1}/{args.repeat}: {sum(ticks) / 1e6:.1f} ms for {len(ticks)} ticks",
               file=sys.stderr)
-        if best is None or statistics.median(ticks) < statistics.median(best):
-            best = ticks
+        runs.append(ticks)
+    best = min(runs, key=statistics.median)
     t = sorted(x / 1000 for x in best)
     mean = statistics.fmean(t)
-    print(f"hermes.asl on hermes-seed1.percepts: {len(t)} ticks")
-    print(f"per tick [us]: median {statistics.median(t):.1f}  mean {mean:.1f}  "
-          f"p99 {_pct(t, 99):.1f}  max {t[-1]:.1f}")
+    print(f"hermes.asl on hermes-seed1.percepts: {len(t)} ticks, {args.repeat} replays")
+    print(f"per tick, replay with the lowest median [us]: median {statistics.median(t):.1f}  "
+          f"mean {mean:.1f}  p99 {_pct(t, 99):.1f}  max {t[-1]:.1f}")
+    # Each tick's fastest time over the replays: what the tick costs without the machine's
+    # interruptions (other processes, timer interrupts), like timeit's minimum.
+    fastest = sorted(min(run[i] for run in runs) / 1000 for i in range(len(best)))
+    print(f"per tick, fastest of the {args.repeat} replays [us]: median "
+          f"{statistics.median(fastest):.1f}  mean {statistics.fmean(fastest):.1f}  "
+          f"p99 {_pct(fastest, 99):.1f}  max {fastest[-1]:.1f}")
     _, agent = replay_timed(program, lines, record=True)
     recs = agent.recorder.records
     for idx, name in ((1, "sense"), (2, "deliberate"), (3, "act")):
@@ -85,7 +93,14 @@ def main() -> int:
               f"mean {statistics.fmean(v):.2f}  p99 {_pct(v, 99):.2f}")
     print(f"reasoning cycles: {len(recs)} ({len(recs) / len(t):.2f} per tick)")
     print(f"memory per agent: {memory_per_agent(program, lines) / 1024:.1f} KiB")
-    print(f"agents per core at 10 Hz (100 ms budget / mean tick): {100_000 / mean:.0f}")
+    per_core = 100_000 / mean
+    print(f"agents per core at 10 Hz (100 ms budget / mean tick): {per_core:.0f}")
+    median, p99 = statistics.median(t), _pct(t, 99)
+    targets = (("median tick", median <= 40, f"{median:.1f} us (target <= 40)"),
+               ("p99 tick", p99 <= 150, f"{p99:.1f} us (target <= 150)"),
+               ("agents per core", per_core >= 1000, f"{per_core:.0f} (target >= 1000)"))
+    for name, ok, text in targets:
+        print(f"target {name}: {text}: {'met' if ok else 'MISSED'}")
     return 0
 
 

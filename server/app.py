@@ -16,6 +16,7 @@ from starlette.concurrency import run_in_threadpool
 from server import errors
 from server.db import make_engine, make_session_factory
 from server.heartbeats import HeartbeatWriter
+from server.robot_lane import RobotLane
 from server.routes import deliveries, maps, robots, session, stream
 from server.services import fleet
 from server.services.errors import NotFound
@@ -44,6 +45,7 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     app.state.settings = settings or get_settings()
     app.state.clock = clock or utc_now
     errors.install(app)
+    app.add_middleware(RobotLane, owner=app)
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")
     return app

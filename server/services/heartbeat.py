@@ -93,7 +93,9 @@ def _poll_update() -> Any:
             _ROBOTS.c.id == v.id,
             _ROBOTS.c.token_hash == v.token_hash,
             _ROBOTS.c.online.is_(True),
-            _ROBOTS.c.trip_id.is_(None),
+            # `+ 0` keeps SQLite from walking the trip_id index (every idle robot, each time
+            # scanning the whole batch): the robots are found by id instead
+            (_ROBOTS.c.trip_id + 0).is_(None),
             ~exists().where(_DELIVERIES.c.status == "queued"),  # else the full path assigns
         )
         .values(last_seen_at=v.now)

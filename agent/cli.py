@@ -36,15 +36,16 @@ def register(subparsers) -> None:
         description="Replays a perception script against a reference trace (e.g. Jason's). At "
                     "every cycle where several percepts appear together, tries each order of "
                     "their +p events in a forked copy that runs ahead, keeps the order that "
-                    "agrees longest, and reports where the order decided the outcome. 100%% "
+                    "agrees longest, and reports where the order decided the outcome. 100% "
                     "agreement means every other part of the semantics matched the reference.")
     probe.add_argument("program", help="the agent program (.asl)")
     probe.add_argument("percepts", help="the perception script")
     probe.add_argument("reference", help="the reference trace ('<tick> <action>' lines)")
-    probe.add_argument("--window", type=int, default=40,
+    probe.add_argument("--window", type=int, default=40, metavar="TICKS",
                        help="ticks each candidate order replays ahead (default 40)")
-    probe.add_argument("--show", type=int, default=10, help="how many decisive cycles to list")
-    probe.add_argument("--json", help="write every decision here as JSON")
+    probe.add_argument("--show", type=int, default=10, metavar="N",
+                       help="how many decisive cycles to list (default 10)")
+    probe.add_argument("--json", metavar="FILE", help="write every decision here as JSON")
     probe.set_defaults(handler=_probe)
     agent.set_defaults(handler=lambda args: agent.print_help() or 2)
 

@@ -13,8 +13,14 @@ class BeliefUpdate:
     """The part of the agent that keeps beliefs in step with perception (Jason's BUF, BRF)."""
 
     # A host may reorder the `+p` events of percepts that appear in the same cycle: a callable
-    # taking them in Jason's order and returning them in another (agent.orderprobe uses it).
+    # taking them in Jason's order and returning them in another (agent.orderprobe uses it;
+    # `arrival_order` is the order in which the host listed the percepts).
     percept_event_order = None
+
+    def arrival_order(self, events: list) -> list:
+        """Orders `+p` events as their percepts were listed in the last `perceive` call."""
+        listed = {p.key(): i for i, p in enumerate(self._percepts)}
+        return sorted(events, key=lambda e: listed[e.literal.key()])
 
     def sense(self) -> None:
         """Belief update from the current percepts (Jason's BUF)."""

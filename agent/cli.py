@@ -21,6 +21,9 @@ def register(subparsers) -> None:
     replay.add_argument("--out", help="write the trace here instead of standard output")
     replay.add_argument("--record", metavar="JSONL",
                         help="write one JSON record per reasoning cycle (stage times, choices)")
+    replay.add_argument("--percept-order", choices=("jason", "arrival"), default="jason",
+                        help="order of the +p events of percepts that appear in the same cycle: "
+                             "Jason's hash-set order (default) or the order of the line")
     replay.set_defaults(handler=_replay)
     stats = sub.add_parser(
         "stats", help="summarise cycle records (mean, std, percentiles, slowest) and plot them",
@@ -61,6 +64,8 @@ def _replay(args) -> int:
     except (AgentSyntaxError, UnknownInternalAction) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
+    if args.percept_order == "arrival":
+        agent.percept_event_order = agent.arrival_order
     with open(args.percepts) as lines, (open(args.out, "w") if args.out else _stdout()) as out:
         try:
             for tick, action in replay(agent, lines, source=args.percepts):

@@ -110,8 +110,8 @@ class _Probe:
             with os.fdopen(read, "rb") as pipe:
                 scores[order] = int(pipe.read() or b"-1")
             os.waitpid(pid, 0)
-        listed = {p.key(): i for i, p in enumerate(self.agent._percepts)}
-        arrival = tuple(sorted(range(len(events)), key=lambda i: listed[events[i].literal.key()]))
+        ranked = self.agent.arrival_order(events)
+        arrival = tuple(next(i for i, e in enumerate(events) if e is r) for r in ranked)
         decision = Decision(self.tick, [str(e) for e in events], scores, arrival)
         self.decisions.append(decision)
         return [events[i] for i in decision.agreeing[0]]
@@ -129,6 +129,8 @@ class _Probe:
 
 def probe(agent, lines: list[str], reference: dict[int, str], window: int = 40) -> ProbeResult:
     """Replays `lines`, choosing at each cycle of simultaneous percepts the order that agrees."""
+    if not hasattr(os, "fork"):
+        raise OSError("the order probe forks the process, which this platform cannot do")
     state = _Probe(agent, reference, window)
     agent.percept_event_order = state.order
     cache = PerceptCache()

@@ -89,6 +89,25 @@ def test_cli_replay_prints_the_trace(shared, tmp_path, capsys):
     assert lines and lines == reference
 
 
+def test_cli_replay_percept_order_arrival_or_jason(tmp_path, capsys):
+    import hermes_cli
+
+    program = tmp_path / "order.asl"
+    program.write_text("+a <- report(a).\n+b <- report(b).\n")
+    traces = {}
+    for line in ("a;b", "b;a"):
+        script = tmp_path / "p.percepts"
+        script.write_text(line + "\n\n")
+        for order in ("jason", "arrival"):
+            assert hermes_cli.main(["agent", "replay", str(program), str(script),
+                                    "--percept-order", order]) == 0
+            traces[line, order] = capsys.readouterr().out.splitlines()
+    assert traces["a;b", "arrival"] == ["0 report(a)", "1 report(b)"]
+    assert traces["b;a", "arrival"] == ["0 report(b)", "1 report(a)"]
+    # Jason's order comes from the hash set, whatever order the line lists them in
+    assert traces["a;b", "jason"] == traces["b;a", "jason"]
+
+
 def test_cli_reports_syntax_errors_with_location(tmp_path, capsys):
     import hermes_cli
 

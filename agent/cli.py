@@ -120,7 +120,11 @@ def _stdout():
 def _stats(args) -> int:
     from .cycle_stats import load_records, plot_stages, summarise
 
-    records = load_records(args.records)
+    try:
+        records = load_records(args.records)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     if not records:
         print(f"error: {args.records} holds no cycle records", file=sys.stderr)
         return 1

@@ -9,9 +9,21 @@ STAGES = ("sense_ns", "deliberate_ns", "act_ns")
 
 
 def load_records(path) -> list[dict]:
-    """Reads the JSON-lines cycle records."""
+    """Reads the JSON-lines cycle records; a line that is not one raises ValueError (file:line)."""
+    records = []
     with open(path) as f:
-        return [json.loads(line) for line in f if line.strip()]
+        for n, line in enumerate(f, 1):
+            if not line.strip():
+                continue
+            try:
+                record = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"{path}:{n}: not JSON: {exc.msg} (column {exc.colno})") from None
+            if not isinstance(record, dict) or any(
+                    not isinstance(record.get(k), (int, float)) for k in STAGES):
+                raise ValueError(f"{path}:{n}: not a cycle record (needs {', '.join(STAGES)})")
+            records.append(record)
+    return records
 
 
 def percentile(sorted_values: list, q: float) -> float:

@@ -144,3 +144,18 @@ def test_cli_reports_a_bad_percept_with_its_line(shared, tmp_path, capsys):
                             str(script)])
     assert code == 1
     assert f"{script}:3:" in capsys.readouterr().err
+
+
+def test_cli_missing_files_and_bad_records_get_one_line_errors(tmp_path, capsys):
+    import hermes_cli
+
+    missing = tmp_path / "missing.asl"
+    assert hermes_cli.main(["agent", "replay", str(missing), str(tmp_path / "p")]) == 1
+    assert capsys.readouterr().err == f"hermes: error: {missing}: No such file or directory\n"
+    records = tmp_path / "cycles.jsonl"
+    records.write_text('{"sense_ns": 1, "deliberate_ns": 2, "act_ns": 3}\n{"sense_ns": \n')
+    assert hermes_cli.main(["agent", "stats", str(records)]) == 1
+    assert capsys.readouterr().err.startswith(f"error: {records}:2: not JSON")
+    records.write_text('{"sense_ns": 1}\n')
+    assert hermes_cli.main(["agent", "stats", str(records)]) == 1
+    assert f"{records}:1: not a cycle record" in capsys.readouterr().err

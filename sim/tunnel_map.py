@@ -78,7 +78,7 @@ def load_map(path: str | Path) -> TunnelMap:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        issue = MapIssue(f"line {exc.lineno}:{exc.colno}", f"invalid JSON: {exc.msg}")
+        issue = MapIssue("file", f"invalid JSON: {exc.msg}")
         raise MapError([issue], f"{path}:{exc.lineno}:{exc.colno}") from exc
     return parse_map(data, source=str(path))
 

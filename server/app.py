@@ -66,9 +66,12 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.bus.bind(asyncio.get_running_loop())
     _start_writers(app, sqlite=engine.dialect.name == "sqlite")
     # Robot calls that need the full path wait their turn here rather than as worker threads
-    # blocked on the pool: SQLite has one connection, PostgreSQL the pool's size.
+    # blocked on the pool (SQLite has one connection), and only a few run at once: their work
+    # is Python under one GIL, and more threads only make every thread (the event loop's and
+    # the lean path's writers among them) wait longer for it between database round trips.
     sqlite = engine.dialect.name == "sqlite"
-    app.state.db_slots = asyncio.Semaphore(2 if sqlite else settings.db_pool_size)
+    slots = min(2 if sqlite else settings.full_path_slots, settings.db_pool_size)
+    app.state.db_slots = asyncio.Semaphore(slots)
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
     try:
         yield

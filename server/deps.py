@@ -65,10 +65,9 @@ class RobotCall:
             return await run_in_threadpool(self._run, action, kwargs)
 
     async def request_trip(self, settings: Settings) -> TripStart | TripNone:
-        """The next leg; an idle robot with nothing queued is answered on the lean path."""
-        if await self.app.state.heartbeats.poll(self.robot_id, self.token, self.now):
-            return TripNone(retry_after_s=settings.retry_after_s)
-        return await self.run(trips.request_trip, settings=settings)
+        """The next leg: the lean path when it can, else the full one."""
+        answer = await self.app.state.heartbeats.poll(self.robot_id, self.token, self.now)
+        return answer or await self.run(trips.request_trip, settings=settings)
 
     async def beacon(self, report: BeaconReport) -> BeaconAnswer:
         """The instruction at a beacon: the lean path when it can, else the full one."""

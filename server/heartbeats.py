@@ -6,6 +6,7 @@ polls, one for beacons, so that an instruction never waits behind a batch of hea
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import queue
 import threading
 from dataclasses import dataclass
@@ -13,19 +14,20 @@ from datetime import datetime
 from types import SimpleNamespace
 from typing import Any
 
-from server.protocol import BeaconAnswer, BeaconReport, StateReport
+from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
 from server.schemas import robot_read
 from server.services import events
 from server.services.errors import DomainError
 from server.services.heartbeat import idle_polls, store_states
 from server.services.lean_beacon import lean_beacon
+from server.services.trip_poll import trip_polls
 
 MAX_BATCH = 64  # reports per transaction: bounds how long other writers wait behind one
 
 
 @dataclass
 class _Pending:
-    kind: str  # "state" | "beacon" | "poll" (an idle robot's `request_trip`)
+    kind: str  # "state" | "beacon" | "poll" (a robot's `request_trip`)
     robot_id: int
     token: str
     report: Any
@@ -40,12 +42,18 @@ class HeartbeatWriter:
         self, app: Any, loop: asyncio.AbstractEventLoop, name: str = "hermes-heartbeats"
     ) -> None:
         self._app, self._loop = app, loop
+        # On PostgreSQL a writer keeps its own connection (no pool checkout and ping per
+        # batch); SQLite's one connection is shared with the full path, so it is borrowed.
+        self._own_connection = app.state.engine.dialect.name != "sqlite"
+        self._connection: Any = None
         self._queue: queue.SimpleQueue[_Pending | None] = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
-    async def poll(self, robot_id: int, token: str, now: datetime) -> bool:
-        """An idle robot's `request_trip`: True if answered `none` here (nothing is queued)."""
+    async def poll(self, robot_id: int, token: str, now: datetime) -> TripStart | TripNone | None:
+        """A `request_trip` answered here: an idle robot while nothing is queued (`none`), a
+        robot on a trip whose request changes nothing (its leg, or `none` while it waits at a
+        dock); None for the full path."""
         return await self._submit("poll", robot_id, token, None, now)
 
     async def store(self, robot_id: int, token: str, report: StateReport, now: datetime) -> bool:
@@ -73,6 +81,22 @@ class HeartbeatWriter:
     def _run(self) -> None:
         while (batch := self._take()) is not None:
             self._write(batch)
+        self._drop_connection()
+
+    def _session(self) -> Any:
+        """A session for one batch, on the writer's own connection where it keeps one."""
+        if not self._own_connection:
+            return self._app.state.session_factory()
+        if self._connection is None or self._connection.invalidated:
+            self._drop_connection()
+            self._connection = self._app.state.engine.connect()
+        return self._app.state.session_factory(bind=self._connection)
+
+    def _drop_connection(self) -> None:
+        if self._connection is not None:
+            with contextlib.suppress(Exception):
+                self._connection.close()
+            self._connection = None
 
     def _take(self) -> list[_Pending] | None:
         first = self._queue.get()
@@ -94,13 +118,14 @@ class HeartbeatWriter:
         """One transaction for the batch; each request gets its own outcome."""
         outcomes: dict[int, Any] = {}
         try:
-            with self._app.state.session_factory() as session:
+            with self._session() as session:
                 view = self._app.state.map_cache.view(session)
                 for segment in _segments(batch):
                     outcomes.update(self._segment(session, view, segment))
                 session.commit()
         except Exception as exc:  # the database failed: every request in the batch hears it
             outcomes = dict.fromkeys(map(id, batch), exc)
+            self._drop_connection()  # the next batch starts on a fresh one
         settled = [(item.future, outcomes[id(item)]) for item in batch]
         self._loop.call_soon_threadsafe(_settle_all, settled)  # one wake-up of the loop
 
@@ -113,11 +138,17 @@ class HeartbeatWriter:
         )
         for item in states:
             outcomes[id(item)] = self._publish(session, stored.get(item.robot_id))
-        polls = [item for item in items if item.kind == "poll"]
-        answered = idle_polls(session.connection(), [(i.robot_id, i.token, i.now) for i in polls])
+        polls = [(i.robot_id, i.token, i.now) for i in items if i.kind == "poll"]
+        idle = idle_polls(session.connection(), polls)
+        settings = self._app.state.settings
+        waiting = TripNone(retry_after_s=settings.retry_after_s)
+        on_trips = [poll for poll in polls if poll[0] not in idle]
+        answers = trip_polls(session.connection(), on_trips, settings) | dict.fromkeys(
+            idle, waiting
+        )
         for item in items:
             if item.kind == "poll":
-                outcomes[id(item)] = item.robot_id in answered
+                outcomes[id(item)] = answers.get(item.robot_id)
             elif item.kind == "beacon":
                 outcomes[id(item)] = self._beacon(session, view, item)
         return outcomes

@@ -18,7 +18,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from server.protocol import BeaconReport, Ok, StateReport, TripNone, TripRequest
+from server.protocol import BeaconReport, Ok, StateReport, TripRequest
 
 _PATH = re.compile(r"/api/v1/robots/([0-9]{1,18})/(state|beacon|request_trip)")
 _MODELS = {"state": StateReport, "beacon": BeaconReport, "request_trip": TripRequest}
@@ -64,9 +64,8 @@ class RobotLane:
             stored = await state.heartbeats.store(robot_id, token, report, now)
             return _OK if stored else None
         if call == "request_trip":
-            if not await state.heartbeats.poll(robot_id, token, now):
-                return None
-            return TripNone(retry_after_s=state.settings.retry_after_s).model_dump_json().encode()
+            answer = await state.heartbeats.poll(robot_id, token, now)
+            return None if answer is None else answer.model_dump_json().encode()
         answer = await state.beacons.beacon(robot_id, token, report, now)
         return None if answer is None else answer.model_dump_json().encode()
 

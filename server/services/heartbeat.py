@@ -24,6 +24,7 @@ from sqlalchemy import (
     exists,
     func,
     insert,
+    or_,
     select,
     update,
 )
@@ -67,10 +68,11 @@ def _state_update() -> Any:
         .where(
             _ROBOTS.c.id == v.id,
             _ROBOTS.c.token_hash == v.token_hash,
-            _ROBOTS.c.online.is_(True),
+            or_(_ROBOTS.c.online.is_(True), _ROBOTS.c.trip_id.is_(None)),  # or back, idle
             _ROBOTS.c.watch_state.is_(False),
         )
         .values(
+            online=True,
             last_seen_at=v.now,
             layer=v.layer,
             battery=v.battery,
@@ -104,6 +106,16 @@ def _poll_update() -> Any:
 
 
 _STATE_UPDATE, _POLL_UPDATE = _state_update(), _poll_update()
+_OFFLINE = select(_ROBOTS.c.id).where(
+    _ROBOTS.c.id.in_(bindparam("p_ids", expanding=True)), _ROBOTS.c.online.is_(False)
+)
+_ONLINE = insert(_EVENTS).values(
+    at=bindparam("p_at", type_=UTCDateTime()),
+    source="server",
+    kind="robot_online",
+    robot_id=bindparam("p_robot", type_=Integer()),
+    data={},
+)
 _INSERT = insert(_EVENTS).values(
     at=bindparam("p_at", type_=UTCDateTime()),
     source="robot",
@@ -136,17 +148,24 @@ def idle_polls(connection: Connection, polls: list[tuple[int, str, datetime]]) -
 def store_states(
     connection: Connection, reports: list[tuple[int, str, StateReport, datetime]]
 ) -> dict[int, dict[str, Any]]:
-    """Stores state reports (one per robot) of online robots whose trip is not watching.
+    """Stores state reports (one per robot) of robots whose trip is not watching; an idle robot
+    that was offline is back (online, and logged so, as the full path's `touch` does).
 
     `reports` are (robot id, token, report, time), their beacons already checked. Returns the
-    new row of each robot stored here; the others need the full path (a wrong token, an offline
-    robot coming back, a robot leaving for a pickup or docking)."""
+    new row of each robot stored here; the others need the full path (a wrong token, a robot
+    leaving for a pickup or docking)."""
     if not reports:
         return {}
     rows = [_state_row(*report) for report in reports]
     if connection.dialect.name == "postgresql":
         return heartbeat_pg.store_states(connection, rows)
+    offline = set(connection.execute(_OFFLINE, {"p_ids": [r["id"] for r in rows]}).scalars())
     stored = {row["id"]: dict(row) for row in _run(connection, _STATE_UPDATE, rows).mappings()}
+    back = [
+        {"p_at": r["now"], "p_robot": r["id"]} for r in rows if r["id"] in offline & set(stored)
+    ]
+    if back:  # logged as the full path's `touch` does, before the report
+        connection.execute(_ONLINE, back)
     entries = [_entry(row, stored[row["id"]]) for row in rows if row["id"] in stored]
     if entries:
         connection.execute(_INSERT, entries)

@@ -23,12 +23,13 @@ _STATES = text(
     f"""
     WITH v AS (SELECT * FROM jsonb_to_recordset(CAST(:p_batch AS jsonb)) AS v({_STATE_FIELDS})),
     free AS (
-        SELECT robots.id FROM robots JOIN v ON v.id = robots.id
+        SELECT robots.id, robots.online AS was_online FROM robots JOIN v ON v.id = robots.id
         FOR UPDATE OF robots SKIP LOCKED
     ),
     stored AS (
         UPDATE robots SET
-            last_seen_at = v.now, layer = v.layer, battery = v.battery, docked = v.docked,
+            online = true, last_seen_at = v.now,
+            layer = v.layer, battery = v.battery, docked = v.docked,
             pose_x = v.x, pose_y = v.y, pose_yaw = v.yaw,
             previous_beacon = CASE
                 WHEN v.beacon IS NOT NULL AND robots.last_beacon IS DISTINCT FROM v.beacon
@@ -36,13 +37,21 @@ _STATES = text(
             last_beacon = COALESCE(v.beacon, robots.last_beacon)
         FROM v JOIN free ON free.id = v.id
         WHERE robots.id = v.id AND robots.token_hash = v.token_hash
-            AND robots.online AND NOT robots.watch_state
+            AND (robots.online OR robots.trip_id IS NULL) AND NOT robots.watch_state
         RETURNING robots.*
     ),
     logged AS (
         INSERT INTO events (at, source, kind, robot_id, trip_id, data)
-        SELECT v.now, 'robot', 'state', stored.id, stored.trip_id, CAST(v.data AS json)
-        FROM stored JOIN v ON v.id = stored.id
+        SELECT e.at, e.source, e.kind, e.robot_id, e.trip_id, e.data FROM (
+            SELECT 0 AS ord, v.now AS at, 'server' AS source, 'robot_online' AS kind,
+                stored.id AS robot_id, CAST(NULL AS integer) AS trip_id,
+                CAST('{{}}' AS json) AS data
+            FROM stored JOIN v ON v.id = stored.id JOIN free ON free.id = stored.id
+            WHERE NOT free.was_online
+            UNION ALL
+            SELECT 1, v.now, 'robot', 'state', stored.id, stored.trip_id, CAST(v.data AS json)
+            FROM stored JOIN v ON v.id = stored.id
+        ) AS e ORDER BY e.ord, e.robot_id
     )
     SELECT * FROM stored
     """

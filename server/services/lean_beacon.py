@@ -16,6 +16,7 @@ from server.db import UTCDateTime
 from server.models import Event, Leg, Robot
 from server.navigation import NoRoute, decide
 from server.protocol import BeaconAnswer, BeaconReport
+from server.services.lean_beacon_pg import write_beacon
 from server.services.maps import MapView
 from server.services.staff import hash_token
 
@@ -94,32 +95,56 @@ def lean_beacon(
     if answer is None:
         return None
     docking = answer.instruction == "dock"
+    values = {
+        "beacon": beacon,
+        "previous": previous,
+        "watch": docking,
+    }
+    leg = None
+    if row["leg_id"] is not None and (route != row["route"] or docking):
+        leg = (row["leg_id"], route, "docking" if docking else row["leg_status"])
+    entries = _entries(report, answer, route, row["route"])
+    if connection.dialect.name == "postgresql":
+        robot = write_beacon(
+            connection,
+            robot_id=robot_id,
+            values=values,
+            leg=leg,
+            trip_id=row["trip_id"],
+            entries=entries,
+            now=now,
+        )
+        return answer, robot
     robot = (
         connection.execute(
             _MOVE,
             {
                 "p_id": robot_id,
-                "p_beacon": beacon,
-                "p_now": now,
+                "p_beacon": values["beacon"],
+                "p_previous": values["previous"],
                 "p_watch": docking,
-                "p_previous": row["last_beacon"]
-                if row["last_beacon"] != beacon
-                else row["previous_beacon"],
+                "p_now": now,
             },
         )
         .mappings()
         .one()
     )
-    if row["leg_id"] is not None and (route != row["route"] or docking):
-        connection.execute(
-            _LEG,
+    if leg is not None:
+        connection.execute(_LEG, {"p_leg": leg[0], "p_route": leg[1], "p_status": leg[2]})
+    connection.execute(
+        _LOG,
+        [
             {
-                "p_leg": row["leg_id"],
-                "p_route": route,
-                "p_status": "docking" if docking else row["leg_status"],
-            },
-        )
-    _log(connection, now, robot_id, row["trip_id"], report, answer, route, row["route"])
+                "p_at": now,
+                "p_source": source,
+                "p_kind": kind,
+                "p_robot": robot_id,
+                "p_trip": row["trip_id"],
+                "p_data": data,
+            }
+            for source, kind, data in entries
+        ],
+    )
     return answer, dict(robot)
 
 
@@ -142,32 +167,15 @@ def _answer(
     return answer, decision.route
 
 
-def _log(
-    connection: Connection,
-    now: datetime,
-    robot_id: int,
-    trip_id: int | None,
+def _entries(
     report: BeaconReport,
     answer: BeaconAnswer,
     route: list[str] | None,
     planned: list[str] | None,
-) -> None:
-    """The report, a re-planning if there was one, and the instruction, in the event log."""
+) -> list[tuple[str, str, dict]]:
+    """The report, a re-planning if there was one, and the instruction, for the event log."""
     entries = [("robot", "beacon", report.model_dump(mode="json"))]
     if route is not None and route != planned:
         entries.append(("server", "replanned", {"from": report.beacon, "route": route}))
     entries.append(("server", "instruction", answer.model_dump(mode="json")))
-    connection.execute(
-        _LOG,
-        [
-            {
-                "p_at": now,
-                "p_source": source,
-                "p_kind": kind,
-                "p_robot": robot_id,
-                "p_trip": trip_id,
-                "p_data": data,
-            }
-            for source, kind, data in entries
-        ],
-    )
+    return entries

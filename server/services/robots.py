@@ -71,6 +71,7 @@ def touch(*, session: Session, robot: Robot, now: datetime) -> None:
     if not robot.online:
         robot.online = True
         events.log(session, at=now, source="server", kind="robot_online", robot_id=robot.id)
+        session.flush()  # stored before the call reads the row again (`request_trip` locks it)
 
 
 def record_state(

@@ -95,12 +95,32 @@ async def test_a_batch_of_state_reports_is_stored_in_one_go(hermes):
     with hermes.db() as session:
         stored = store_states(session.connection(), batch)
         session.commit()
-    assert list(stored) == [online.id]  # the offline one and the wrong token need the full path
+    assert sorted(stored) == [online.id, offline.id]  # the wrong token needs the full path
     assert (stored[online.id]["last_beacon"], stored[online.id]["previous_beacon"]) == ("I1", "B1")
+    assert stored[offline.id]["online"] is True  # an idle robot is back, as the full path does
     with hermes.db() as session:
         logged = session.scalars(select(Event).where(Event.kind == "state").order_by(Event.id))
-        assert [(e.robot_id, e.data["battery"]) for e in logged][-1] == (online.id, 0.3)
+        last_two = {(e.robot_id, e.data["battery"]) for e in list(logged)[-2:]}
+        assert last_two == {(online.id, 0.3), (offline.id, 0.3)}
         assert session.get(Robot, other.id).battery == 0.9
+
+
+async def test_a_robot_coming_back_on_the_lean_path_is_logged_as_the_full_path_logs_it(hermes):
+    robot = hermes.add_robot("r1")
+    await hermes.heartbeat(robot, docked=True, last_beacon="B1")  # the first time: online
+    hermes.clock.advance(11.0)  # past the timeout
+    listed = await hermes.client.get("/api/v1/robots", headers=hermes.staff)
+    assert listed.json()[0]["online"] is False
+    hermes.clock.advance(1.0)
+    await hermes.heartbeat(robot, docked=True, last_beacon="B1")  # back: the lean path
+    row = _robot_row(hermes, robot.id)
+    assert row.online is True and row.last_seen_at == hermes.clock()
+    with hermes.db() as session:
+        kinds = session.scalars(
+            select(Event.kind).where(Event.robot_id == robot.id).order_by(Event.id)
+        ).all()
+    assert kinds[-4:] == ["state", "robot_offline", "robot_online", "state"]
+    assert kinds.count("robot_online") == 2
 
 
 async def test_idle_polls_in_a_batch_answer_only_idle_online_robots(hermes):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import logging
 from collections.abc import AsyncIterator, Callable
 from contextlib import asynccontextmanager
@@ -27,6 +28,7 @@ from server.stream import EventBus
 
 log = logging.getLogger("hermes.server")
 Clock = Callable[[], datetime]
+GC_THRESHOLDS = (10_000, 50, 100)  # the cyclic collector's, while the server runs
 
 
 def utc_now() -> datetime:
@@ -73,9 +75,19 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     slots = min(2 if sqlite else settings.full_path_slots, settings.db_pool_size)
     app.state.db_slots = asyncio.Semaphore(slots)
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
+    # What exists by now (modules, the app, its caches) lives as long as the server: frozen out
+    # of the cyclic collector's sight, a full collection no longer walks it; and the younger
+    # generations are collected less often (under load, collections paused every request for
+    # 15-200 ms several times a second; almost everything a request makes is freed by its
+    # reference count anyway).
+    thresholds = gc.get_threshold()
+    gc.freeze()
+    gc.set_threshold(*GC_THRESHOLDS)
     try:
         yield
     finally:
+        gc.set_threshold(*thresholds)
+        gc.unfreeze()
         if task is not None:
             task.cancel()
             with contextlib.suppress(asyncio.CancelledError):

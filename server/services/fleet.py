@@ -17,6 +17,7 @@ from server.settings import Settings
 def sweep(*, session: Session, now: datetime, settings: Settings, view: MapView | None) -> int:
     """Runs both checks and commits; returns how many robots went offline."""
     gone = mark_offline(session=session, now=now, timeout_s=settings.heartbeat_timeout_s)
+    session.commit()
     if view is not None:
         end_dwells(session=session, now=now, settings=settings, view=view)
     session.commit()
@@ -63,7 +64,9 @@ def end_dwells(*, session: Session, now: datetime, settings: Settings, view: Map
 
     Each robot is locked before its trip is read or changed, as every robot call does (robot
     first, then its legs), skipping robots locked by their own calls, which apply the dwell
-    themselves: taking the locks in another order deadlocks against those calls."""
+    themselves: taking the locks in another order deadlocks against those calls. Each trip is
+    committed on its own, so the sweep never holds the database (SQLite's one connection, the
+    robots' rows) for more than one trip at a time."""
     for kind, dwell in (("pickup", settings.load_dwell_s), ("delivery", settings.receipt_dwell_s)):
         if dwell is None:
             continue
@@ -74,6 +77,7 @@ def end_dwells(*, session: Session, now: datetime, settings: Settings, view: Map
                 Trip, trip_id, populate_existing=True, options=[selectinload(Trip.legs)]
             )
             trips.apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
+            session.commit()
 
 
 def _due(session: Session, kind: str, arrived_by: datetime) -> list[tuple[int, int]]:

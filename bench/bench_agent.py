@@ -34,12 +34,11 @@ def replay_timed(program: Path, lines: list[str], record: bool = False):
     parsed = [cache.line(line) for line in lines]  # parsing percept text is the host's work
     ticks = []
     clock = time.perf_counter_ns
-    gc.disable()
+    gc.collect()  # the garbage collector stays on while timing, as it would in a host
     for percepts in parsed:
         t0 = clock()
         run_tick(agent, percepts)
         ticks.append(clock() - t0)
-    gc.enable()
     return ticks, agent
 
 

@@ -66,6 +66,9 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.session_factory = _session_factory(engine, app.state.bus)
     app.state.map_cache = MapCache()
     app.state.bus.bind(asyncio.get_running_loop())
+    fanout = await asyncio.to_thread(
+        _start_fanout, settings, app.state.bus, postgres=engine.dialect.name == "postgresql"
+    )
     _start_writers(app, sqlite=engine.dialect.name == "sqlite")
     # Robot calls that need the full path wait their turn here rather than as worker threads
     # blocked on the pool (SQLite has one connection), and only a few run at once: their work
@@ -94,8 +97,24 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
                 await task
         for writer in {id(w): w for w in (app.state.heartbeats, app.state.beacons)}.values():
             writer.close()
+        if fanout is not None:
+            fanout.close()
         app.state.bus.close()
         engine.dispose()
+
+
+def _start_fanout(settings: Settings, bus: EventBus, *, postgres: bool):
+    """Shares the stream with the other server processes, when asked to (PostgreSQL only)."""
+    if not settings.stream_fanout:
+        return None
+    if not postgres:
+        log.warning("stream fan-out needs PostgreSQL; this server's stream stays its own")
+        return None
+    from server.stream_fanout import StreamFanout
+
+    fanout = StreamFanout(settings.database_url, bus)
+    fanout.start()
+    return fanout
 
 
 def _start_writers(app: FastAPI, *, sqlite: bool) -> None:

@@ -43,6 +43,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="S",
         help="confirm receipt automatically after S seconds (simulation)",
     )
+    serve.add_argument(
+        "--stream-fanout",
+        action="store_true",
+        help="share the live stream with the other server processes on the same PostgreSQL "
+        "database (LISTEN/NOTIFY), for running several behind one address",
+    )
     serve.set_defaults(handler=cmd_serve)
 
     migrate = subparsers.add_parser("migrate", help="upgrade the database schema to the latest")
@@ -110,8 +116,9 @@ def cmd_serve(args: argparse.Namespace) -> int:
     url = database_url(args.db)
     if (code := _ensure_map(url, args.map)) != 0:
         return code
+    extra = {"stream_fanout": True} if args.stream_fanout else {}  # else HERMES_STREAM_FANOUT
     settings = Settings(
-        database_url=url, load_dwell_s=args.load_dwell, receipt_dwell_s=args.receipt_dwell
+        database_url=url, load_dwell_s=args.load_dwell, receipt_dwell_s=args.receipt_dwell, **extra
     )
     print(f"serving on http://{args.host}:{args.port} (docs at /docs), database {_safe(url)}")
     uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")

@@ -169,7 +169,7 @@ class HeartbeatWriter:
 
     def _publish(self, session: Any, row: dict | None) -> bool:
         """Queues the stream message of a stored robot row; whether there was one."""
-        if row is not None and self._app.state.bus.subscriber_count:
+        if row is not None and self._app.state.bus.has_audience:
             payload = robot_read(SimpleNamespace(**row)).model_dump(mode="json")
             events.publish(session, "robot", payload)
         return row is not None

@@ -27,6 +27,8 @@ class Settings(BaseSettings):
     full_path_slots: int = Field(4, ge=1)  # robot calls on the full (ORM) path at once
     sqlite_busy_timeout_ms: int = 30_000
     background_sweep: bool = True
+    # share the live stream with the other server processes on this PostgreSQL database
+    stream_fanout: bool = False
 
 
 @lru_cache

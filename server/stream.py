@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import threading
+from collections.abc import Callable
 from typing import Any
 
 Message = tuple[str, dict[str, Any]]
@@ -17,6 +18,8 @@ class EventBus:
         self._subscribers: set[asyncio.Queue[Message | None]] = set()
         self._loop: asyncio.AbstractEventLoop | None = None
         self._lock = threading.Lock()
+        # Where this process's messages also go (the other server processes: stream_fanout).
+        self.forward: Callable[[list[Message]], None] | None = None
 
     def bind(self, loop: asyncio.AbstractEventLoop) -> None:
         """Attaches the bus to the server's event loop."""
@@ -39,8 +42,20 @@ class EventBus:
         """How many streams are listening."""
         return len(self._subscribers)
 
+    @property
+    def has_audience(self) -> bool:
+        """Whether a message published now reaches anyone (here, or other server processes)."""
+        return bool(self._subscribers) or self.forward is not None
+
     def publish(self, messages: list[Message]) -> None:
-        """Hands messages to every subscriber; safe to call from worker threads."""
+        """Hands messages to every subscriber (and the other processes); any thread may call it."""
+        forward = self.forward
+        if messages and forward is not None:
+            forward(messages)
+        self.publish_local(messages)
+
+    def publish_local(self, messages: list[Message]) -> None:
+        """Hands messages to this process's subscribers only; safe to call from any thread."""
         if not messages or not self._subscribers or self._loop is None or self._loop.is_closed():
             return
         try:

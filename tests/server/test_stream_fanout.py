@@ -1,0 +1,101 @@
+"""The live stream across server processes: two apps on one PostgreSQL database share it."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+
+import httpx
+import pytest
+
+from server.app import create_app
+from server.services import staff
+from server.settings import Settings
+from server.stream import EventBus
+from server.stream_fanout import MAX_PAYLOAD, StreamFanout, payloads
+from tests.server.conftest import Hermes, load_test_maze
+
+PG_ONLY = pytest.mark.parametrize(
+    "db_url", [pytest.param("postgres", marks=pytest.mark.postgres)], indirect=True
+)
+
+
+def test_payloads_fit_postgres_and_keep_every_message_in_order(caplog):
+    messages = [("robot", {"id": i, "note": "x" * 300}) for i in range(100)]
+    messages.append(("robot", {"id": 999, "note": "y" * (MAX_PAYLOAD + 1)}))  # too large
+    with caplog.at_level(logging.WARNING, logger="server.stream"):
+        out = payloads("origin", messages)
+    assert len(out) > 1 and all(len(p.encode()) <= MAX_PAYLOAD for p in out)
+    carried = [item for p in out for item in json.loads(p)["m"]]
+    assert carried == [[kind, data] for kind, data in messages[:100]]
+    assert all(json.loads(p)["o"] == "origin" for p in out)
+    assert "too large" in caplog.text
+
+
+@PG_ONLY
+async def test_two_buses_share_messages_and_deliver_their_own_once(db_url):
+    loop = asyncio.get_running_loop()
+    first, second = EventBus(), EventBus()
+    for bus in (first, second):
+        bus.bind(loop)
+    mine, theirs = first.subscribe(), second.subscribe()
+    fanouts = [StreamFanout(db_url, first), StreamFanout(db_url, second)]
+    try:
+        await asyncio.gather(*(asyncio.to_thread(f.start) for f in fanouts))
+        sent = [("robot", {"id": 1, "layer": "docking"}), ("trip", {"id": "t1"})]
+        first.publish(sent)
+        got = [await asyncio.wait_for(theirs.get(), 10) for _ in sent]
+        assert got == sent
+        assert [mine.get_nowait() for _ in sent] == sent  # delivered here at once
+        await asyncio.sleep(1.0)  # and not a second time when its own notification comes back
+        assert mine.empty() and theirs.empty()
+    finally:
+        for f in fanouts:
+            await asyncio.to_thread(f.close)
+
+
+@PG_ONLY
+async def test_a_report_to_one_server_process_is_on_the_stream_of_another(db_url, clock):
+    settings = Settings(
+        database_url=db_url, background_sweep=False, db_pool_size=5, stream_fanout=True
+    )
+    first, second = create_app(settings, clock=clock), create_app(settings, clock=clock)
+    async with first.router.lifespan_context(first), second.router.lifespan_context(second):
+        load_test_maze(first, clock)
+        with first.state.session_factory() as session:
+            _key, secret = staff.create_api_key(session=session, name="t", admin=True, now=clock())
+        transport = httpx.ASGITransport(app=first)
+        async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
+            hermes = Hermes(first, client, clock, secret)
+            robot = hermes.add_robot("r1")
+            await asyncio.sleep(1.0)  # let the creation's own message go by
+            # the second process's stream has a subscriber, the first's none: the heartbeat
+            # (on the robots' lean path) must still go out, for the other process
+            there = second.state.bus.subscribe()
+            await hermes.heartbeat(robot, layer="docking", last_beacon="B1")
+        remote = await asyncio.wait_for(there.get(), 10)
+        assert remote[0] == "robot" and remote[1]["id"] == robot.id
+        assert remote[1]["layer"] == "docking" and remote[1]["last_beacon"] == "B1"
+        here = first.state.bus.subscribe()
+        async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
+            hermes = Hermes(first, client, clock, secret)
+            await hermes.heartbeat(robot, layer="wall_following", last_beacon="B1")
+        local = await asyncio.wait_for(here.get(), 10)
+        remote = await asyncio.wait_for(there.get(), 10)
+        assert local[0] == remote[0] == "robot" and local[1]["layer"] == "wall_following"
+        assert json.dumps(remote[1], sort_keys=True) == json.dumps(local[1], sort_keys=True)
+
+
+async def test_fanout_is_postgres_only(tmp_path, sqlite_template, clock, caplog):
+    import shutil
+
+    path = tmp_path / "hermes.db"
+    shutil.copyfile(sqlite_template, path)
+    settings = Settings(database_url=f"sqlite:///{path}", background_sweep=False,
+                        stream_fanout=True)
+    app = create_app(settings, clock=clock)
+    with caplog.at_level(logging.WARNING, logger="hermes.server"):
+        async with app.router.lifespan_context(app):
+            assert app.state.bus.forward is None
+    assert "needs PostgreSQL" in caplog.text

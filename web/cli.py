@@ -19,11 +19,20 @@ def register(subparsers) -> None:
     demo.set_defaults(handler=_demo)
 
 
+def serve_args(args: argparse.Namespace) -> argparse.Namespace:
+    """The `hermes serve` arguments the demo runs with (parsed by serve's own parser, so every
+    option `serve` has gets its default)."""
+    import hermes_cli
+
+    return hermes_cli.build_parser().parse_args([
+        "serve", "--db", args.db, "--host", args.host, "--port", str(args.port),
+        "--load-dwell", "5", "--receipt-dwell", "5",
+    ])
+
+
 def _demo(args) -> int:
     from server.cli import cmd_serve
 
     print("Hermes demo: dispatch server on the campus map; OpenAPI docs at "
           f"http://{args.host}:{args.port}/docs (Ctrl-C stops it)")
-    serve_args = argparse.Namespace(db=args.db, map=None, host=args.host, port=args.port,
-                                    load_dwell=5.0, receipt_dwell=5.0)
-    return cmd_serve(serve_args)
+    return cmd_serve(serve_args(args))

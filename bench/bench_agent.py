@@ -57,6 +57,33 @@ def memory_per_agent(program: Path, lines: list[str], n: int = 50) -> float:
     return (after - before) / n
 
 
+def _ticks_line(label: str, sorted_us: list[float]) -> str:
+    return (f"per tick, {label} [us]: median {statistics.median(sorted_us):.1f}  "
+            f"mean {statistics.fmean(sorted_us):.1f}  p99 {_pct(sorted_us, 99):.1f}  "
+            f"max {sorted_us[-1]:.1f}")
+
+
+def _print_cycles(program: Path, lines: list[str], ticks: int) -> None:
+    _, agent = replay_timed(program, lines, record=True)
+    recs = agent.recorder.records
+    for idx, name in ((1, "sense"), (2, "deliberate"), (3, "act")):
+        v = sorted(r[idx] / 1000 for r in recs)
+        print(f"per cycle {name:<10} [us]: median {statistics.median(v):.2f}  "
+              f"mean {statistics.fmean(v):.2f}  p99 {_pct(v, 99):.2f}")
+    print(f"reasoning cycles: {len(recs)} ({len(recs) / ticks:.2f} per tick)")
+
+
+def _print_targets(best: list[float], fastest: list[float], per_core: float) -> None:
+    median, p99, p99_fastest = statistics.median(best), _pct(best, 99), _pct(fastest, 99)
+    targets = (("median tick", median <= 40, f"{median:.1f} us (target <= 40)"),
+               ("p99 tick", p99_fastest <= 150,
+                f"{p99_fastest:.1f} us per tick at its fastest, {p99:.1f} us in one replay "
+                f"(target <= 150)"),
+               ("agents per core", per_core >= 1000, f"{per_core:.0f} (target >= 1000)"))
+    for name, ok, text in targets:
+        print(f"target {name}: {text}: {'met' if ok else 'MISSED'}")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--shared", default=os.environ.get("HERMES_SHARED", "../shared"))
@@ -72,36 +99,18 @@ def main() -> int:
         print(f"replay {r + 1}/{args.repeat}: {sum(ticks) / 1e6:.1f} ms for {len(ticks)} ticks",
               file=sys.stderr)
         runs.append(ticks)
-    best = min(runs, key=statistics.median)
-    t = sorted(x / 1000 for x in best)
-    mean = statistics.fmean(t)
-    print(f"hermes.asl on hermes-seed1.percepts: {len(t)} ticks, {args.repeat} replays")
-    print(f"per tick, replay with the lowest median [us]: median {statistics.median(t):.1f}  "
-          f"mean {mean:.1f}  p99 {_pct(t, 99):.1f}  max {t[-1]:.1f}")
+    best = sorted(x / 1000 for x in min(runs, key=statistics.median))
     # Each tick's fastest time over the replays: what the tick costs without the machine's
     # interruptions (other processes, timer interrupts), like timeit's minimum.
     fastest = sorted(min(run[i] for run in runs) / 1000 for i in range(len(best)))
-    print(f"per tick, fastest of the {args.repeat} replays [us]: median "
-          f"{statistics.median(fastest):.1f}  mean {statistics.fmean(fastest):.1f}  "
-          f"p99 {_pct(fastest, 99):.1f}  max {fastest[-1]:.1f}")
-    _, agent = replay_timed(program, lines, record=True)
-    recs = agent.recorder.records
-    for idx, name in ((1, "sense"), (2, "deliberate"), (3, "act")):
-        v = sorted(r[idx] / 1000 for r in recs)
-        print(f"per cycle {name:<10} [us]: median {statistics.median(v):.2f}  "
-              f"mean {statistics.fmean(v):.2f}  p99 {_pct(v, 99):.2f}")
-    print(f"reasoning cycles: {len(recs)} ({len(recs) / len(t):.2f} per tick)")
+    print(f"hermes.asl on hermes-seed1.percepts: {len(best)} ticks, {args.repeat} replays")
+    print(_ticks_line("replay with the lowest median", best))
+    print(_ticks_line(f"fastest of the {args.repeat} replays", fastest))
+    _print_cycles(program, lines, len(best))
     print(f"memory per agent: {memory_per_agent(program, lines) / 1024:.1f} KiB")
-    per_core = 100_000 / mean
+    per_core = 100_000 / statistics.fmean(best)
     print(f"agents per core at 10 Hz (100 ms budget / mean tick): {per_core:.0f}")
-    median, p99, p99_fastest = statistics.median(t), _pct(t, 99), _pct(fastest, 99)
-    targets = (("median tick", median <= 40, f"{median:.1f} us (target <= 40)"),
-               ("p99 tick", p99_fastest <= 150,
-                f"{p99_fastest:.1f} us per tick at its fastest, {p99:.1f} us in one replay "
-                f"(target <= 150)"),
-               ("agents per core", per_core >= 1000, f"{per_core:.0f} (target >= 1000)"))
-    for name, ok, text in targets:
-        print(f"target {name}: {text}: {'met' if ok else 'MISSED'}")
+    _print_targets(best, fastest, per_core)
     return 0
 
 

@@ -6,7 +6,7 @@ import asyncio
 import contextlib
 import gc
 import logging
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Iterator
 from contextlib import asynccontextmanager
 from datetime import UTC, datetime
 
@@ -66,23 +66,46 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.session_factory = _session_factory(engine, app.state.bus)
     app.state.map_cache = MapCache()
     app.state.bus.bind(asyncio.get_running_loop())
+    dialect = engine.dialect.name
     fanout = await asyncio.to_thread(
-        _start_fanout, settings, app.state.bus, postgres=engine.dialect.name == "postgresql"
+        _start_fanout, settings, app.state.bus, postgres=dialect == "postgresql"
     )
-    _start_writers(app, sqlite=engine.dialect.name == "sqlite")
+    _start_writers(app, sqlite=dialect == "sqlite")
     # Robot calls that need the full path wait their turn here rather than as worker threads
     # blocked on the pool (SQLite has one connection), and only a few run at once: their work
     # is Python under one GIL, and more threads only make every thread (the event loop's and
     # the lean path's writers among them) wait longer for it between database round trips.
-    sqlite = engine.dialect.name == "sqlite"
-    slots = min(2 if sqlite else settings.full_path_slots, settings.db_pool_size)
+    slots = min(2 if dialect == "sqlite" else settings.full_path_slots, settings.db_pool_size)
     app.state.db_slots = asyncio.Semaphore(slots)
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
-    # What exists by now (modules, the app, its caches) lives as long as the server: frozen out
-    # of the cyclic collector's sight, a full collection no longer walks it; and the younger
-    # generations are collected less often (under load, collections paused every request for
-    # 15-200 ms several times a second; almost everything a request makes is freed by its
-    # reference count anyway).
+    with _collector_tuned_for_serving():
+        try:
+            yield
+        finally:
+            await _shut_down(app, task, fanout)
+
+
+async def _shut_down(app: FastAPI, sweep: asyncio.Task | None, fanout) -> None:
+    """Stops the sweep, the writers and the fan-out; ends the streams; closes the database."""
+    if sweep is not None:
+        sweep.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await sweep
+    for writer in {id(w): w for w in (app.state.heartbeats, app.state.beacons)}.values():
+        writer.close()
+    if fanout is not None:
+        fanout.close()
+    app.state.bus.close()
+    app.state.engine.dispose()
+
+
+@contextlib.contextmanager
+def _collector_tuned_for_serving() -> Iterator[None]:
+    """What exists by now (modules, the app, its caches) lives as long as the server: frozen out
+    of the cyclic collector's sight, a full collection no longer walks it; and the younger
+    generations are collected less often (under load, collections paused every request for
+    15-200 ms several times a second; almost everything a request makes is freed by its
+    reference count anyway). Restored when serving ends."""
     thresholds = gc.get_threshold()
     gc.freeze()
     gc.set_threshold(*GC_THRESHOLDS)
@@ -91,16 +114,6 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     finally:
         gc.set_threshold(*thresholds)
         gc.unfreeze()
-        if task is not None:
-            task.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await task
-        for writer in {id(w): w for w in (app.state.heartbeats, app.state.beacons)}.values():
-            writer.close()
-        if fanout is not None:
-            fanout.close()
-        app.state.bus.close()
-        engine.dispose()
 
 
 def _start_fanout(settings: Settings, bus: EventBus, *, postgres: bool):

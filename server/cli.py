@@ -16,6 +16,19 @@ DEFAULT_MAP = "carleton"
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Adds the server's commands to the `hermes` parser."""
+    _add_serve(subparsers)
+    migrate = subparsers.add_parser("migrate", help="upgrade the database schema to the latest")
+    _db_option(migrate)
+    migrate.add_argument(
+        "--map", metavar="FILE", help="also import this tunnel map if none is stored"
+    )
+    migrate.set_defaults(handler=cmd_migrate)
+    _register_create(subparsers, "users", "a staff account", cmd_users_create, password=True)
+    _register_create(subparsers, "keys", "an API key for tools", cmd_keys_create)
+    _register_create(subparsers, "robots", "a robot and its token", cmd_robots_create, home=True)
+
+
+def _add_serve(subparsers: argparse._SubParsersAction) -> None:
     serve = subparsers.add_parser(
         "serve",
         help="migrate the database and run the dispatch server",
@@ -50,17 +63,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "database (LISTEN/NOTIFY), for running several behind one address",
     )
     serve.set_defaults(handler=cmd_serve)
-
-    migrate = subparsers.add_parser("migrate", help="upgrade the database schema to the latest")
-    _db_option(migrate)
-    migrate.add_argument(
-        "--map", metavar="FILE", help="also import this tunnel map if none is stored"
-    )
-    migrate.set_defaults(handler=cmd_migrate)
-
-    _register_create(subparsers, "users", "a staff account", cmd_users_create, password=True)
-    _register_create(subparsers, "keys", "an API key for tools", cmd_keys_create)
-    _register_create(subparsers, "robots", "a robot and its token", cmd_robots_create, home=True)
 
 
 def _register_create(subparsers, noun: str, what: str, handler, password=False, home=False):

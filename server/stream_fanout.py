@@ -102,19 +102,7 @@ class StreamFanout:
 
     def _send_forever(self) -> None:
         conn = None
-        while True:
-            batch = self._outbox.get()
-            if batch is None:
-                break
-            while True:  # take what else is waiting: one round trip per notification
-                try:
-                    more = self._outbox.get_nowait()
-                except queue.Empty:
-                    break
-                if more is None:
-                    self._stop.set()
-                    break
-                batch.extend(more)
+        while (batch := self._next_batch()) is not None:
             try:
                 conn = conn or psycopg.connect(self._dsn, autocommit=True)
                 for payload in payloads(self.origin, batch):
@@ -122,9 +110,23 @@ class StreamFanout:
             except psycopg.Error as exc:
                 log.warning("stream fan-out: %d messages not shared: %s", len(batch), exc)
                 conn = _closed(conn)
-            if self._stop.is_set():
-                break
         _closed(conn)
+
+    def _next_batch(self) -> list[Message] | None:
+        """Every message waiting (at least one), so that few round trips carry them; None once
+        closing."""
+        batch = self._outbox.get()
+        if batch is None:
+            return None
+        while True:
+            try:
+                more = self._outbox.get_nowait()
+            except queue.Empty:
+                return batch
+            if more is None:  # closing: send what came before, then stop
+                self._outbox.put(None)
+                return batch
+            batch.extend(more)
 
     def _listen_forever(self) -> None:
         while not self._stop.is_set():

@@ -104,17 +104,30 @@ def lean_beacon(
     if row["leg_id"] is not None and (route != row["route"] or docking):
         leg = (row["leg_id"], route, "docking" if docking else row["leg_status"])
     entries = _entries(report, answer, route, row["route"])
-    if connection.dialect.name == "postgresql":
-        robot = write_beacon(
-            connection,
-            robot_id=robot_id,
-            values=values,
-            leg=leg,
-            trip_id=row["trip_id"],
-            entries=entries,
-            now=now,
-        )
-        return answer, robot
+    write = write_beacon if connection.dialect.name == "postgresql" else _write_sqlite
+    robot = write(
+        connection,
+        robot_id=robot_id,
+        values=values,
+        leg=leg,
+        trip_id=row["trip_id"],
+        entries=entries,
+        now=now,
+    )
+    return answer, robot
+
+
+def _write_sqlite(
+    connection: Connection,
+    *,
+    robot_id: int,
+    values: dict[str, Any],
+    leg: tuple[int, list[str] | None, str] | None,
+    trip_id: int | None,
+    entries: list[tuple[str, str, dict]],
+    now: datetime,
+) -> dict[str, Any]:
+    """The beacon's writes on SQLite: the robot's row, the leg if it changed, the log."""
     robot = (
         connection.execute(
             _MOVE,
@@ -122,7 +135,7 @@ def lean_beacon(
                 "p_id": robot_id,
                 "p_beacon": values["beacon"],
                 "p_previous": values["previous"],
-                "p_watch": docking,
+                "p_watch": values["watch"],
                 "p_now": now,
             },
         )
@@ -139,13 +152,13 @@ def lean_beacon(
                 "p_source": source,
                 "p_kind": kind,
                 "p_robot": robot_id,
-                "p_trip": row["trip_id"],
+                "p_trip": trip_id,
                 "p_data": data,
             }
             for source, kind, data in entries
         ],
     )
-    return answer, dict(robot)
+    return dict(robot)
 
 
 def _answer(

@@ -27,6 +27,25 @@ def import_map(
     except MapError as exc:
         first = exc.issues[0] if exc.issues else None
         raise Invalid(str(exc), field=first.element if first else None, code="bad_map") from exc
+    row = _map_row(parsed, data, now)
+    session.add(row)
+    session.flush()
+    session.add_all(
+        Building(map_id=row.id, name=name, node=node) for name, node in parsed.buildings().items()
+    )
+    events.log(
+        session,
+        at=now,
+        source="staff",
+        kind="map_imported",
+        data={"map_id": row.id, "name": row.name, "source": source},
+    )
+    session.commit()
+    return row
+
+
+def _map_row(parsed: Any, data: dict[str, Any], now: datetime) -> TunnelMapRow:
+    """The rows of a validated map: the map, its nodes and its tunnels."""
     row = TunnelMapRow(
         name=parsed.name,
         revision=1,
@@ -49,19 +68,6 @@ def import_map(
         )
         for t in parsed.tunnels
     ]
-    session.add(row)
-    session.flush()
-    session.add_all(
-        Building(map_id=row.id, name=name, node=node) for name, node in parsed.buildings().items()
-    )
-    events.log(
-        session,
-        at=now,
-        source="staff",
-        kind="map_imported",
-        data={"map_id": row.id, "name": row.name, "source": source},
-    )
-    session.commit()
     return row
 
 

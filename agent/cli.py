@@ -11,6 +11,13 @@ def register(subparsers) -> None:
     agent = subparsers.add_parser("agent", help="the AgentSpeak interpreter",
                                   description="Run and inspect AgentSpeak (Jason dialect) agents.")
     sub = agent.add_subparsers(dest="agent_command", metavar="SUBCOMMAND")
+    _add_replay(sub)
+    _add_stats(sub)
+    _add_probe(sub)
+    agent.set_defaults(handler=lambda args: agent.print_help() or 2)
+
+
+def _add_replay(sub) -> None:
     replay = sub.add_parser(
         "replay", help="replay a perception script (one line per tick) and print the actions",
         description="Follows the conformance replay protocol: for each tick, set that line's "
@@ -25,6 +32,9 @@ def register(subparsers) -> None:
                         help="order of the +p events of percepts that appear in the same cycle: "
                              "Jason's hash-set order (default) or the order of the line")
     replay.set_defaults(handler=_replay)
+
+
+def _add_stats(sub) -> None:
     stats = sub.add_parser(
         "stats", help="summarise cycle records (mean, std, percentiles, slowest) and plot them",
         description="Reads the JSON lines written by 'hermes agent replay --record' and prints "
@@ -34,6 +44,9 @@ def register(subparsers) -> None:
                                      "RECORDS with .png)")
     stats.add_argument("--slowest", type=int, default=5, help="how many slowest cycles to list")
     stats.set_defaults(handler=_stats)
+
+
+def _add_probe(sub) -> None:
     probe = sub.add_parser(
         "probe-order", help="find which orders of simultaneous percepts reproduce a trace",
         description="Replays a perception script against a reference trace (e.g. Jason's). At "
@@ -50,7 +63,6 @@ def register(subparsers) -> None:
                        help="how many decisive cycles to list (default 10)")
     probe.add_argument("--json", metavar="FILE", help="write every decision here as JSON")
     probe.set_defaults(handler=_probe)
-    agent.set_defaults(handler=lambda args: agent.print_help() or 2)
 
 
 def _replay(args) -> int:
@@ -85,10 +97,15 @@ def _probe(args) -> int:
     from .orderprobe import probe, read_trace
     from .replay import load_agent
 
+    try:
+        reference = read_trace(args.reference)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     agent = load_agent(args.program, output=lambda text: None)
     with open(args.percepts) as f:
         lines = f.read().splitlines()
-    result = probe(agent, lines, read_trace(args.reference), window=args.window)
+    result = probe(agent, lines, reference, window=args.window)
     decisive = result.decisive
     print(f"{args.program} on {args.percepts} against {args.reference}")
     print(f"cycles with simultaneous +p events: {len(result.decisions)}; "

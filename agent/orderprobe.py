@@ -150,11 +150,14 @@ def probe(agent, lines: list[str], reference: dict[int, str], window: int = 40) 
 
 
 def read_trace(path) -> dict[int, str]:
-    """A trace file (`<tick> <action>` per line) as {tick: action}."""
+    """A trace file (`<tick> <action>` per line) as {tick: action}; ValueError names file:line."""
     trace = {}
     with open(path) as f:
-        for line in f:
-            if line.strip():
-                tick, action = line.strip().split(" ", 1)
-                trace[int(tick)] = action.strip()
+        for n, line in enumerate(f, 1):
+            if not line.strip():
+                continue
+            tick, _, action = line.strip().partition(" ")
+            if not tick.isdigit() or not action.strip():
+                raise ValueError(f"{path}:{n}: not '<tick> <action term>': {line.strip()}")
+            trace[int(tick)] = action.strip()
     return trace

@@ -159,3 +159,15 @@ def test_cli_missing_files_and_bad_records_get_one_line_errors(tmp_path, capsys)
     records.write_text('{"sense_ns": 1}\n')
     assert hermes_cli.main(["agent", "stats", str(records)]) == 1
     assert f"{records}:1: not a cycle record" in capsys.readouterr().err
+
+
+def test_cli_probe_order_names_a_bad_reference_line(shared, tmp_path, capsys):
+    import hermes_cli
+
+    conf = shared / "conformance"
+    reference = tmp_path / "bad.actions"
+    reference.write_text("0 report(a)\nreport(b)\n")
+    assert hermes_cli.main(["agent", "probe-order", str(conf / "bench.asl"),
+                            str(conf / "bench-seed42.percepts"), str(reference)]) == 1
+    assert capsys.readouterr().err == (
+        f"error: {reference}:2: not '<tick> <action term>': report(b)\n")

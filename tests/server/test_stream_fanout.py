@@ -33,6 +33,19 @@ def test_payloads_fit_postgres_and_keep_every_message_in_order(caplog):
     assert "too large" in caplog.text
 
 
+async def test_a_malformed_notification_is_ignored_with_a_warning(caplog):
+    bus = EventBus()
+    bus.bind(asyncio.get_running_loop())
+    queue = bus.subscribe()
+    fanout = StreamFanout("postgresql+psycopg://postgres@127.0.0.1:5432/unused", bus)
+    with caplog.at_level(logging.WARNING, logger="server.stream"):
+        for payload in ("not json", '{"o": "x"}', '{"o": "x", "m": [[1]]}'):
+            fanout._receive(payload)
+    await asyncio.sleep(0)
+    assert queue.empty()
+    assert caplog.text.count("malformed notification") == 3
+
+
 @PG_ONLY
 async def test_two_buses_share_messages_and_deliver_their_own_once(db_url):
     loop = asyncio.get_running_loop()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import defaultdict, deque
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime
@@ -36,14 +37,18 @@ def queue_order(deliveries: Iterable[QueuedDelivery]) -> list[QueuedDelivery]:
 def match(
     deliveries: Sequence[QueuedDelivery], robots: Sequence[IdleRobot], distance: Distance
 ) -> list[tuple[int, int]]:
-    """(delivery, robot) pairs: in queue order, each delivery to its nearest idle robot left."""
-    taken: set[int] = set()
+    """(delivery, robot) pairs: in queue order, each delivery to its nearest idle robot left
+    (ties by id). Robots are grouped by where they are, so each delivery costs one distance
+    per place, however many robots wait there."""
+    places: dict[str | None, deque[int]] = defaultdict(deque)
+    for robot in sorted(robots, key=lambda r: r.id):
+        places[robot.location].append(robot.id)
     pairs = []
     for delivery in queue_order(deliveries):
-        best = _nearest(delivery, [r for r in robots if r.id not in taken], distance)
+        best = _nearest(delivery, places, distance)
         if best is not None:
-            taken.add(best)
-            pairs.append((delivery.id, best))
+            places[best[1]].popleft()
+            pairs.append((delivery.id, best[0]))
     return pairs
 
 
@@ -58,10 +63,16 @@ def choose_delivery(
 
 
 def _nearest(
-    delivery: QueuedDelivery, robots: Sequence[IdleRobot], distance: Distance
-) -> int | None:
-    """The idle robot with the shortest route to the pickup (ties by id), or None."""
+    delivery: QueuedDelivery, places: dict[str | None, deque[int]], distance: Distance
+) -> tuple[int, str | None] | None:
+    """The idle robot with the shortest route to the pickup (ties by id) and its place, or
+    None: at each place, the robot with the lowest id left."""
     reachable = [
-        (d, r.id) for r in robots if (d := distance(r.location, delivery.pickup_node)) is not None
+        (d, ids[0], place)
+        for place, ids in places.items()
+        if ids and (d := distance(place, delivery.pickup_node)) is not None
     ]
-    return min(reachable)[1] if reachable else None
+    if not reachable:
+        return None
+    _distance, robot, place = min(reachable)
+    return robot, place

@@ -28,7 +28,6 @@ def set_delivery_status(
     if reason is not None or status in ("queued", "failed", "cancelled"):
         delivery.reason = reason
     delivery.steps.append(DeliveryStep(status=status, at=now, reason=reason))
-    session.flush()
     events.log(
         session,
         at=now,
@@ -54,5 +53,4 @@ def publish_robot(session: Session, robot: Robot) -> None:
 
 def publish_trip(session: Session, trip: Trip) -> None:
     """Queues the trip's new state for the stream."""
-    session.flush()
     events.publish(session, "trip", trip_read(trip).model_dump(mode="json"))

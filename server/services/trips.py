@@ -2,21 +2,20 @@
 
 from __future__ import annotations
 
+import functools
 from datetime import datetime, timedelta
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload
 
-from server.assignment import IdleRobot, QueuedDelivery, choose_delivery, match
+from server.assignment import choose_delivery
 from server.models import Delivery, Leg, Robot, Trip
 from server.protocol import LegInfo, TripNone, TripStart
-from server.services import events
+from server.services import dispatch, events
 from server.services.maps import MapView
 from server.services.status import publish_robot, publish_trip, set_delivery_status
 from server.settings import Settings
 
 UNDER_WAY = ("active", "docking")
-DISPATCH_ROUNDS = 3  # matchings tried at a submission when chosen robots are busy
 
 
 def request_trip(
@@ -48,110 +47,45 @@ def _next_leg(
 
 
 def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> Trip | None:
-    """Gives the asking robot the queued delivery it is nearest to, if any; never one taken."""
-    candidates = _queued(session, view)
+    """Gives the asking robot (locked by the caller) the queued delivery it is nearest to, if
+    any; never one taken."""
+    session.flush()
+    connection = session.connection()
+    candidates = dispatch.queued(connection, view)
     if not candidates:
         return None
-    idle = _idle_robots(session)
+    idle = dispatch.idle_robots(connection)
     while candidates:
         chosen = choose_delivery(robot.id, candidates, idle, view.topology.distance)
         if chosen is None:
             return None
-        delivery = claim_queued(session, chosen)
+        delivery = dispatch.claim_queued(connection, chosen)
         if delivery is not None:
-            return _start_trip(session, robot, delivery, view, now)
+            row = {column.name: getattr(robot, column.name) for column in Robot.__table__.c}
+            publish = functools.partial(events.publish, session)
+            trip_id = dispatch.start_trip(
+                connection, row, delivery, view=view, now=now, publish=publish
+            )
+            session.expire(robot)  # its row changed under the ORM
+            return session.get(Trip, trip_id, options=[selectinload(Trip.legs)])
         candidates = [c for c in candidates if c.id != chosen]
     return None
 
 
 def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
     """Assigns queued deliveries to idle robots at once (after a submission); returns how many.
-
-    A robot whose row another transaction holds (its own call, a batch of heartbeats) is passed
-    over, and the matching is made again without it, for a few rounds at most."""
-    queued, idle, started = _queued(session, view), _idle_robots(session), 0
-    for _round in range(DISPATCH_ROUNDS):
-        busy, settled = _dispatch_round(session, view, now, queued, idle)
-        started += sum(robot is not None for robot in settled.values())
-        queued = [d for d in queued if d.id not in settled]
-        idle = [r for r in idle if r.id not in busy and r.id not in settled.values()]
-        if not busy or not queued:
-            break
-    return started
-
-
-def _dispatch_round(
-    session: Session, view: MapView, now: datetime, queued: list, idle: list
-) -> tuple[set[int], dict[int, int | None]]:
-    """One matching: the robots found busy, and each delivery settled (its robot, or None if
-    another transaction claimed it first)."""
-    busy: set[int] = set()
-    settled: dict[int, int | None] = {}
-    for delivery_id, robot_id in match(queued, idle, view.topology.distance):
-        robot = session.scalars(
-            select(Robot)
-            .where(Robot.id == robot_id, Robot.online.is_(True), Robot.trip_id.is_(None))
-            .with_for_update(skip_locked=True)
-        ).first()
-        if robot is None:
-            busy.add(robot_id)
-            continue
-        delivery = claim_queued(session, delivery_id)
-        settled[delivery_id] = robot_id if delivery is not None else None
-        if delivery is not None:
-            _start_trip(session, robot, delivery, view, now)
-    return busy, settled
-
-
-def _idle_robots(session: Session) -> list[IdleRobot]:
-    """Online robots without a trip, and where each is."""
-    rows = session.execute(
-        select(Robot.id, Robot.last_beacon).where(Robot.online.is_(True), Robot.trip_id.is_(None))
-    )
-    return [IdleRobot(id_, location) for id_, location in rows]
-
-
-def claim_queued(session: Session, delivery_id: int) -> Delivery | None:
-    """Locks the delivery if it is still queued and no one else holds it (skips locked rows)."""
-    return session.scalars(
-        select(Delivery)
-        .where(Delivery.id == delivery_id, Delivery.status == "queued")
-        .with_for_update(skip_locked=True)
-        .options(selectinload(Delivery.steps))
-    ).first()
-
-
-def _queued(session: Session, view: MapView) -> list[QueuedDelivery]:
-    """The queued deliveries that can be carried now (their buildings joined by open tunnels)."""
-    rows = session.execute(
-        select(
-            Delivery.id, Delivery.urgent, Delivery.created_at, Delivery.pickup, Delivery.destination
-        ).where(Delivery.status == "queued")
-    )
-    found = []
-    for id_, urgent, created_at, pickup, destination in rows:
-        start, goal = view.buildings.get(pickup), view.buildings.get(destination)
-        if start and goal and view.topology.distance(start, goal) is not None:
-            found.append(QueuedDelivery(id_, urgent, created_at, start))
-    return found
-
-
-def _start_trip(
-    session: Session, robot: Robot, delivery: Delivery, view: MapView, now: datetime
-) -> Trip:
-    """Creates the trip (pickup leg, delivery leg) and starts its first leg."""
-    trip = Trip(robot_id=robot.id, delivery_id=delivery.id, status="active", created_at=now)
-    trip.legs = [
-        Leg(seq=0, kind="pickup", to_node=view.buildings[delivery.pickup], status="pending"),
-        Leg(seq=1, kind="delivery", to_node=view.buildings[delivery.destination], status="pending"),
-    ]
-    session.add(trip)
+    Its stream messages go out with the session's commit, unless it fails."""
     session.flush()
-    robot.trip_id, delivery.robot_id, delivery.trip_id = trip.id, robot.id, trip.id
-    set_delivery_status(session, delivery, "assigned", now=now, reason=f"robot {robot.name}")
-    start_leg(session=session, trip=trip, leg=trip.legs[0], robot=robot, view=view, now=now)
-    publish_robot(session, robot)
-    return trip
+    messages: list[tuple[str, dict]] = []
+    started = dispatch.dispatch_queue(
+        session.connection(),
+        view=view,
+        now=now,
+        publish=lambda kind, payload: messages.append((kind, payload)),
+    )
+    for kind, payload in messages:
+        events.publish(session, kind, payload)
+    return started
 
 
 def start_leg(

@@ -7,10 +7,10 @@ import threading
 from collections import Counter
 
 import pytest
-from sqlalchemy import select
+from sqlalchemy import select, update
 
 from server.models import Delivery, Robot, Trip
-from server.services.trips import claim_queued
+from server.services.dispatch import claim_queued
 
 HOMES = ["B1", "B2", "B3", "B4", "B5"]
 BUILDINGS = ["Building 1", "Building 2", "Building 3", "Building 4", "Building 5"]
@@ -51,17 +51,18 @@ async def test_a_delivery_being_claimed_cannot_be_claimed_twice(hermes):
 
     def first_claim():
         with hermes.db() as session:
-            row = claim_queued(session, delivery["id"])
-            row.status = "assigned"
-            session.flush()
+            row = claim_queued(session.connection(), delivery["id"])
+            session.execute(
+                update(Delivery).where(Delivery.id == row["id"]).values(status="assigned")
+            )
             holding.set()
             release.wait(10)
             session.commit()
-            results["first"] = row.id
+            results["first"] = row["id"]
 
     def second_claim():
         with hermes.db() as session:
-            results["second"] = claim_queued(session, delivery["id"])
+            results["second"] = claim_queued(session.connection(), delivery["id"])
             session.commit()
 
     first = threading.Thread(target=first_claim)

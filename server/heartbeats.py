@@ -1,6 +1,7 @@
 """Group commit for heartbeats: a writer thread stores the pending state reports (and idle
-robots' trip requests while nothing is queued) of many robots in one transaction; each request
-is answered once its report is committed. The app runs two writers, one for heartbeats and
+robots' trip requests while nothing is queued) of many robots in one transaction (on
+PostgreSQL, in a few statements that each stand alone, in autocommit); each request is answered
+once its report is committed. The app runs two writers, one for heartbeats and
 polls, one for beacons, so that an instruction never waits behind a batch of heartbeats."""
 
 from __future__ import annotations
@@ -89,7 +90,11 @@ class HeartbeatWriter:
             return self._app.state.session_factory()
         if self._connection is None or self._connection.invalidated:
             self._drop_connection()
-            self._connection = self._app.state.engine.connect()
+            # in autocommit: each statement is its own transaction, with no BEGIN and COMMIT
+            # round trips (the lean statements on PostgreSQL are written to stand alone)
+            self._connection = self._app.state.engine.connect().execution_options(
+                isolation_level="AUTOCOMMIT"
+            )
         return self._app.state.session_factory(bind=self._connection)
 
     def _drop_connection(self) -> None:
@@ -115,23 +120,28 @@ class HeartbeatWriter:
         return batch
 
     def _write(self, batch: list[_Pending]) -> None:
-        """One transaction for the batch; each request gets its own outcome."""
+        """One transaction for the batch (on PostgreSQL, one per statement); each request
+        gets its own outcome."""
         outcomes: dict[int, Any] = {}
         try:
             with self._session() as session:
                 view = self._app.state.map_cache.view(session)
                 for segment in _segments(batch):
-                    outcomes.update(self._segment(session, view, segment))
+                    self._segment(session, view, segment, outcomes)
                 session.commit()
-        except Exception as exc:  # the database failed: every request in the batch hears it
-            outcomes = dict.fromkeys(map(id, batch), exc)
+        except Exception as exc:  # the database failed: the requests not yet stored hear it
+            # (in autocommit, what a statement stored stands; in a transaction, nothing does)
+            stored = outcomes if self._own_connection else {}
+            outcomes = {id(item): stored.get(id(item), exc) for item in batch}
             self._drop_connection()  # the next batch starts on a fresh one
         settled = [(item.future, outcomes[id(item)]) for item in batch]
         self._loop.call_soon_threadsafe(_settle_all, settled)  # one wake-up of the loop
 
-    def _segment(self, session: Any, view: Any, items: list[_Pending]) -> dict[int, Any]:
-        """Outcomes of items of distinct robots: states and polls in one statement each."""
-        outcomes: dict[int, Any] = {}
+    def _segment(
+        self, session: Any, view: Any, items: list[_Pending], outcomes: dict[int, Any]
+    ) -> None:
+        """The outcomes of items of distinct robots, into `outcomes` as each is stored:
+        states and polls in one statement each."""
         states = [item for item in items if item.kind == "state" and _checked(item, view, outcomes)]
         stored = store_states(
             session.connection(), [(i.robot_id, i.token, i.report, i.now) for i in states]
@@ -151,7 +161,6 @@ class HeartbeatWriter:
                 outcomes[id(item)] = answers.get(item.robot_id)
             elif item.kind == "beacon":
                 outcomes[id(item)] = self._beacon(session, view, item)
-        return outcomes
 
     def _beacon(self, session: Any, view: Any, item: _Pending) -> Any:
         """A beacon's instruction, its DomainError, or None for the full path."""

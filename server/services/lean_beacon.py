@@ -6,6 +6,7 @@ the first move of a pickup, a wrong token, a route that no longer exists)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from datetime import datetime
 from typing import Any
 
@@ -105,29 +106,22 @@ def lean_beacon(
         leg = (row["leg_id"], route, "docking" if docking else row["leg_status"])
     entries = _entries(report, answer, route, row["route"])
     write = write_beacon if connection.dialect.name == "postgresql" else _write_sqlite
-    robot = write(
-        connection,
-        robot_id=robot_id,
-        values=values,
-        leg=leg,
-        trip_id=row["trip_id"],
-        entries=entries,
-        now=now,
-    )
-    return answer, robot
+    robot = write(connection, was=row, values=values, leg=leg, entries=entries, now=now)
+    return None if robot is None else (answer, robot)
 
 
 def _write_sqlite(
     connection: Connection,
     *,
-    robot_id: int,
+    was: Mapping[str, Any],
     values: dict[str, Any],
     leg: tuple[int, list[str] | None, str] | None,
-    trip_id: int | None,
     entries: list[tuple[str, str, dict]],
     now: datetime,
 ) -> dict[str, Any]:
-    """The beacon's writes on SQLite: the robot's row, the leg if it changed, the log."""
+    """The beacon's writes on SQLite: the robot's row, the leg if it changed, the log (in the
+    transaction that read `was`, which holds the database: nothing can have changed)."""
+    robot_id, trip_id = was["id"], was["trip_id"]
     robot = (
         connection.execute(
             _MOVE,

@@ -1,11 +1,17 @@
 """PostgreSQL's writes of a lean beacon in one statement: the robot's move, its leg's route or
 status, and the log entries, in one round trip (SQLite, with no data-modifying WITH, runs the
 three statements of `lean_beacon.py`). Fewer round trips matter here: after each one the
-writer thread waits for the interpreter's lock again, behind the event loop."""
+writer thread waits for the interpreter's lock again, behind the event loop.
+
+The writer's connection is in autocommit (no BEGIN and COMMIT round trips), so the row read
+before is no longer locked: the statement locks the robot, then its leg (the order every
+robot call takes), and writes only if both are still as read. Otherwise it writes nothing and
+the full path answers, under its own locks."""
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from datetime import datetime
 from typing import Any
 
@@ -16,22 +22,41 @@ from server.models import Robot
 
 _WRITE = text(
     """
-    WITH moved AS (
+    WITH target AS (
+        SELECT robots.id FROM robots
+        WHERE robots.id = :p_id AND robots.online AND NOT robots.watch_state
+            AND robots.trip_id IS NOT DISTINCT FROM CAST(:p_trip AS integer)
+            AND robots.last_beacon IS NOT DISTINCT FROM CAST(:p_was_last AS text)
+            AND robots.previous_beacon IS NOT DISTINCT FROM CAST(:p_was_previous AS text)
+        FOR UPDATE
+    ),
+    current_leg AS (
+        SELECT legs.id FROM legs
+        WHERE legs.id = CAST(:p_leg AS integer) AND legs.status = CAST(:p_was_status AS text)
+            AND CAST(legs.route AS jsonb) IS NOT DISTINCT FROM CAST(:p_was_route AS jsonb)
+            AND EXISTS (SELECT 1 FROM target)
+        FOR UPDATE
+    ),
+    moved AS (
         UPDATE robots SET
             last_beacon = :p_beacon, previous_beacon = :p_previous, docked = false,
             watch_state = :p_watch, last_seen_at = CAST(:p_now AS timestamptz)
-        WHERE robots.id = :p_id
+        FROM target
+        WHERE robots.id = target.id
+            AND (CAST(:p_leg AS integer) IS NULL OR EXISTS (SELECT 1 FROM current_leg))
         RETURNING robots.*
     ),
     leg AS (
         UPDATE legs SET route = CAST(:p_route AS json), status = :p_status
-        WHERE legs.id = CAST(:p_leg AS integer)
+        WHERE :p_leg_changes AND legs.id = CAST(:p_leg AS integer)
+            AND EXISTS (SELECT 1 FROM moved)
     ),
     logged AS (
         INSERT INTO events (at, source, kind, robot_id, trip_id, data)
         SELECT CAST(:p_now AS timestamptz), e.source, e.kind, :p_id, CAST(:p_trip AS integer),
             e.data
         FROM json_to_recordset(CAST(:p_log AS json)) AS e(source text, kind text, data json)
+        WHERE EXISTS (SELECT 1 FROM moved)
     )
     SELECT * FROM moved
     """
@@ -41,26 +66,33 @@ _WRITE = text(
 def write_beacon(
     connection: Connection,
     *,
-    robot_id: int,
+    was: Mapping[str, Any],
     values: dict[str, Any],
     leg: tuple[int, list[str] | None, str] | None,
-    trip_id: int | None,
     entries: list[tuple[str, str, dict]],
     now: datetime,
-) -> dict[str, Any]:
-    """Stores the move (`values`: beacon, previous, watch), the leg's (id, route, status) if
-    given, and the log entries (source, kind, data); returns the robot's new row."""
-    leg_id, route, status = leg if leg is not None else (None, None, None)
+) -> dict[str, Any] | None:
+    """Stores the move (`values`: beacon, previous, watch), the leg's new (id, route, status)
+    if given, and the log entries (source, kind, data), if the robot and its leg are still as
+    read (`was`: the row `lean_beacon` read); returns the robot's new row, or None if they
+    changed meanwhile (nothing is written: the full path answers)."""
+    _leg_id, route, status = leg if leg is not None else (None, None, None)
     params = {
-        "p_id": robot_id,
+        "p_id": was["id"],
+        "p_trip": was["trip_id"],
+        "p_was_last": was["last_beacon"],
+        "p_was_previous": was["previous_beacon"],
+        "p_leg": was["leg_id"],
+        "p_was_status": was["leg_status"],
+        "p_was_route": None if was["route"] is None else json.dumps(was["route"]),
         "p_beacon": values["beacon"],
         "p_previous": values["previous"],
         "p_watch": values["watch"],
         "p_now": now.isoformat(),
-        "p_leg": leg_id,
+        "p_leg_changes": leg is not None,
         "p_route": None if route is None else json.dumps(route),
         "p_status": status,
-        "p_trip": trip_id,
         "p_log": json.dumps([{"source": s, "kind": k, "data": d} for s, k, d in entries]),
     }
-    return dict(connection.execute(_WRITE, params).mappings().one())
+    row = connection.execute(_WRITE, params).mappings().first()
+    return None if row is None else dict(row)

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import functools
 from datetime import datetime, timedelta
+from typing import Any
 
 from sqlalchemy import select
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session
 
 from server.models import Delivery, Leg, Robot, Trip
 from server.services import events, trips
 from server.services.maps import MapView
 from server.services.status import publish_robot
+from server.services.trip_change import TripChange
 from server.settings import Settings
 
 
@@ -67,17 +70,18 @@ def end_dwells(*, session: Session, now: datetime, settings: Settings, view: Map
     themselves: taking the locks in another order deadlocks against those calls. Each trip is
     committed on its own, so the sweep never holds the database (SQLite's one connection, the
     robots' rows) for more than one trip at a time."""
+    connection = session.connection()
+    publish = functools.partial(events.publish, session)
     for kind, dwell in (("pickup", settings.load_dwell_s), ("delivery", settings.receipt_dwell_s)):
         if dwell is None:
             continue
         for trip_id, robot_id in _due(session, kind, now - timedelta(seconds=dwell)):
-            if _lock_robot(session, robot_id) is None:
-                continue
-            trip = session.get(
-                Trip, trip_id, populate_existing=True, options=[selectinload(Trip.legs)]
-            )
-            trips.apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
+            if _lock_robot(connection, robot_id):
+                change = TripChange.load(connection, trip_id, now=now, publish=publish)
+                change.apply_dwell(view, settings)
+                change.store()
             session.commit()
+            connection = session.connection()
 
 
 def _due(session: Session, kind: str, arrived_by: datetime) -> list[tuple[int, int]]:
@@ -95,8 +99,9 @@ def _due(session: Session, kind: str, arrived_by: datetime) -> list[tuple[int, i
     return [(trip_id, robot_id) for trip_id, robot_id in rows]
 
 
-def _lock_robot(session: Session, robot_id: int) -> Robot | None:
-    """The robot's row, locked for this transaction, or None if another one holds it."""
-    return session.scalars(
-        select(Robot).where(Robot.id == robot_id).with_for_update(skip_locked=True)
-    ).first()
+def _lock_robot(connection: Any, robot_id: int) -> bool:
+    """Whether the robot's row is now locked for this transaction (False if another holds it)."""
+    found = connection.execute(
+        select(Robot.id).where(Robot.id == robot_id).with_for_update(skip_locked=True)
+    )
+    return found.first() is not None

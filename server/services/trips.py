@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import functools
-from datetime import datetime, timedelta
+from collections.abc import Callable
+from datetime import datetime
 
 from sqlalchemy.orm import Session, selectinload
 
@@ -12,7 +13,8 @@ from server.models import Delivery, Leg, Robot, Trip
 from server.protocol import LegInfo, TripNone, TripStart
 from server.services import dispatch, events
 from server.services.maps import MapView
-from server.services.status import publish_robot, publish_trip, set_delivery_status
+from server.services.status import set_delivery_status
+from server.services.trip_change import TripChange, dwell_over
 from server.settings import Settings
 
 UNDER_WAY = ("active", "docking")
@@ -88,127 +90,52 @@ def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
     return started
 
 
-def start_leg(
-    *, session: Session, trip: Trip, leg: Leg, robot: Robot, view: MapView, now: datetime
-) -> None:
-    """Starts a leg from where the robot is; a robot already at the leg's dock arrives at once."""
-    leg.status, leg.started_at = "active", now
-    robot.watch_state = leg.kind == "pickup"  # its first move makes the delivery `picking_up`
-    if robot.last_beacon is not None:
-        leg.route = view.topology.route(robot.last_beacon, leg.to_node)
-    events.log(
-        session,
-        at=now,
-        source="server",
-        kind="leg_started",
-        robot_id=robot.id,
-        delivery_id=trip.delivery_id,
-        trip_id=trip.id,
-        data={"kind": leg.kind, "to": leg.to_node, "route": leg.route},
-    )
-    if robot.last_beacon == leg.to_node:
-        arrive(session=session, trip=trip, now=now)
-    else:
-        publish_trip(session, trip)
-
-
 def mark_moving(*, session: Session, trip: Trip, now: datetime) -> None:
     """The robot set off on its pickup leg: the delivery is being picked up."""
-    delivery = session.get(Delivery, trip.delivery_id)
-    if delivery is not None and delivery.status == "assigned":
-        set_delivery_status(session, delivery, "picking_up", now=now)
-    robot = session.get(Robot, trip.robot_id)
-    if robot is not None and current_leg(trip) is not None and current_leg(trip).status == "active":
-        robot.watch_state = False
+    _change(session, trip, now, lambda change: change.mark_moving())
 
 
 def arrive(*, session: Session, trip: Trip, now: datetime) -> None:
     """The robot docked at its leg's destination: wait for loading or receipt, or end the trip."""
-    leg = current_leg(trip)
-    robot = session.get(Robot, trip.robot_id)
-    leg.status, leg.arrived_at = "arrived", now
-    robot.docked, robot.last_beacon, robot.watch_state = True, leg.to_node, False
-    delivery = session.get(Delivery, trip.delivery_id)
-    if leg.kind == "pickup":
-        mark_moving(session=session, trip=trip, now=now)
-        set_delivery_status(session, delivery, "awaiting_load", now=now)
-    elif leg.kind == "delivery":
-        set_delivery_status(session, delivery, "awaiting_receipt", now=now)
-    else:
-        leg.status, leg.done_at = "done", now
-        finish(session=session, trip=trip, now=now, status="done")
-        return
-    publish_trip(session, trip)
+    _change(session, trip, now, lambda change: change.arrive())
 
 
 def loaded(*, session: Session, trip: Trip, now: datetime, view: MapView, source: str) -> None:
     """The mail is aboard: the pickup leg ends and the delivery leg starts."""
-    pickup, delivery_leg = trip.legs[0], trip.legs[1]
-    pickup.status, pickup.done_at = "done", now
-    delivery = session.get(Delivery, trip.delivery_id)
-    set_delivery_status(session, delivery, "delivering", now=now, source=source)
-    robot = session.get(Robot, trip.robot_id)
-    start_leg(session=session, trip=trip, leg=delivery_leg, robot=robot, view=view, now=now)
+    _change(session, trip, now, lambda change: change.loaded(view, source))
 
 
 def received(
     *, session: Session, trip: Trip, now: datetime, settings: Settings, view: MapView, source: str
 ) -> None:
     """The recipient has the mail: the delivery is done; the robot goes home or stays idle."""
-    leg = trip.legs[1]
-    leg.status, leg.done_at = "done", now
-    delivery = session.get(Delivery, trip.delivery_id)
-    set_delivery_status(session, delivery, "delivered", now=now, source=source)
-    robot = session.get(Robot, trip.robot_id)
-    if settings.return_to_dock and robot.home and robot.home != leg.to_node:
-        home = Leg(seq=2, kind="return", to_node=robot.home, status="pending")
-        trip.legs.append(home)
-        start_leg(session=session, trip=trip, leg=home, robot=robot, view=view, now=now)
-    else:
-        finish(session=session, trip=trip, now=now, status="done")
+    _change(session, trip, now, lambda change: change.received(view, settings, source))
 
 
 def apply_dwell(
     *, session: Session, trip: Trip, now: datetime, settings: Settings, view: MapView
 ) -> None:
     """In simulation, confirms loading or receipt once the configured dwell has passed."""
-    leg = current_leg(trip)
-    if leg is None or leg.status != "arrived" or leg.arrived_at is None:
-        return
-    dwell = settings.load_dwell_s if leg.kind == "pickup" else settings.receipt_dwell_s
-    if dwell is None or now < leg.arrived_at + timedelta(seconds=dwell):
-        return
-    if leg.kind == "pickup":
-        loaded(session=session, trip=trip, now=now, view=view, source="server")
-    else:
-        received(session=session, trip=trip, now=now, settings=settings, view=view, source="server")
-
-
-def finish(
-    *, session: Session, trip: Trip, now: datetime, status: str, reason: str | None = None
-) -> None:
-    """Ends a trip (done or aborted); its robot is free again."""
-    trip.status, trip.ended_at, trip.reason = status, now, reason
-    robot = session.get(Robot, trip.robot_id)
-    if robot is not None and robot.trip_id == trip.id:
-        robot.trip_id, robot.watch_state = None, False
-        publish_robot(session, robot)
-    events.log(
-        session,
-        at=now,
-        source="server",
-        kind=f"trip_{status}",
-        robot_id=trip.robot_id,
-        delivery_id=trip.delivery_id,
-        trip_id=trip.id,
-        data={"reason": reason},
-    )
-    publish_trip(session, trip)
+    if dwell_over(current_leg(trip), now, settings):
+        _change(session, trip, now, lambda change: change.apply_dwell(view, settings))
 
 
 def abort(*, session: Session, trip: Trip, now: datetime, reason: str) -> None:
     """Aborts a trip before its end; the caller decides what becomes of the delivery."""
-    finish(session=session, trip=trip, now=now, status="aborted", reason=reason)
+    _change(session, trip, now, lambda change: change.finish("aborted", reason))
+
+
+def _change(
+    session: Session, trip: Trip, now: datetime, transition: Callable[[TripChange], None]
+) -> None:
+    """Runs a transition of `trip_change.py` on the trip's rows, after this session's own
+    changes are flushed; the session's objects are expired (they reload as changed)."""
+    session.flush()
+    publish = functools.partial(events.publish, session)
+    change = TripChange.load(session.connection(), trip.id, now=now, publish=publish)
+    transition(change)
+    change.store()
+    session.expire_all()
 
 
 def requeue(*, session: Session, delivery: Delivery, now: datetime, reason: str) -> None:

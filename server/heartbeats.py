@@ -143,11 +143,15 @@ class HeartbeatWriter:
         """The outcomes of items of distinct robots, into `outcomes` as each is stored:
         states and polls in one statement each."""
         states = [item for item in items if item.kind == "state" and _checked(item, view, outcomes)]
+        audience = self._app.state.bus.has_audience  # whole rows are for the stream only
         stored = store_states(
-            session.connection(), [(i.robot_id, i.token, i.report, i.now) for i in states]
+            session.connection(),
+            [(i.robot_id, i.token, i.report, i.now) for i in states],
+            whole_rows=audience,
         )
         for item in states:
-            outcomes[id(item)] = self._publish(session, stored.get(item.robot_id))
+            row = stored.get(item.robot_id)
+            outcomes[id(item)] = self._publish(session, row, audience)
         polls = [(i.robot_id, i.token, i.now) for i in items if i.kind == "poll"]
         idle = idle_polls(session.connection(), polls)
         settings = self._app.state.settings
@@ -173,12 +177,13 @@ class HeartbeatWriter:
             return exc
         if found is None:
             return None
-        self._publish(session, found[1])
+        self._publish(session, found[1], self._app.state.bus.has_audience)
         return found[0]
 
-    def _publish(self, session: Any, row: dict | None) -> bool:
-        """Queues the stream message of a stored robot row; whether there was one."""
-        if row is not None and self._app.state.bus.has_audience:
+    def _publish(self, session: Any, row: dict | None, audience: bool) -> bool:
+        """Queues the stream message of a stored robot row if anyone follows the stream (the
+        row is then whole); whether there was a row."""
+        if row is not None and audience:
             payload = robot_read(SimpleNamespace(**row)).model_dump(mode="json")
             events.publish(session, "robot", payload)
         return row is not None

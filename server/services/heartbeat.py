@@ -60,7 +60,7 @@ def _rows(columns: dict[str, Any]) -> Any:
     return select(*fields).select_from(each).subquery("v")
 
 
-def _state_update() -> Any:
+def _state_update(*returned: Any) -> Any:
     v = _rows(_STATE_COLUMNS).c
     moved = and_(v.beacon.is_not(None), _ROBOTS.c.last_beacon.is_distinct_from(v.beacon))
     return (
@@ -83,7 +83,7 @@ def _state_update() -> Any:
             previous_beacon=case((moved, _ROBOTS.c.last_beacon), else_=_ROBOTS.c.previous_beacon),
             last_beacon=func.coalesce(v.beacon, _ROBOTS.c.last_beacon),
         )
-        .returning(*_ROBOTS.c)
+        .returning(*returned)
     )
 
 
@@ -105,7 +105,8 @@ def _poll_update() -> Any:
     )
 
 
-_STATE_UPDATE, _POLL_UPDATE = _state_update(), _poll_update()
+_STATE_UPDATE, _POLL_UPDATE = _state_update(*_ROBOTS.c), _poll_update()
+_STATE_UPDATE_IDS = _state_update(_ROBOTS.c.id, _ROBOTS.c.trip_id)  # no one follows the stream
 _OFFLINE = select(_ROBOTS.c.id).where(
     _ROBOTS.c.id.in_(bindparam("p_ids", expanding=True)), _ROBOTS.c.online.is_(False)
 )
@@ -146,21 +147,26 @@ def idle_polls(connection: Connection, polls: list[tuple[int, str, datetime]]) -
 
 
 def store_states(
-    connection: Connection, reports: list[tuple[int, str, StateReport, datetime]]
+    connection: Connection,
+    reports: list[tuple[int, str, StateReport, datetime]],
+    *,
+    whole_rows: bool = True,
 ) -> dict[int, dict[str, Any]]:
     """Stores state reports (one per robot) of robots whose trip is not watching; an idle robot
     that was offline is back (online, and logged so, as the full path's `touch` does).
 
     `reports` are (robot id, token, report, time), their beacons already checked. Returns the
-    new row of each robot stored here; the others need the full path (a wrong token, a robot
-    leaving for a pickup or docking)."""
+    new row of each robot stored here (with `whole_rows` False, only its id and trip: for when
+    no one follows the stream); the others need the full path (a wrong token, a robot leaving
+    for a pickup or docking)."""
     if not reports:
         return {}
     rows = [_state_row(*report) for report in reports]
     if connection.dialect.name == "postgresql":
-        return heartbeat_pg.store_states(connection, rows)
+        return heartbeat_pg.store_states(connection, rows, whole_rows=whole_rows)
     offline = set(connection.execute(_OFFLINE, {"p_ids": [r["id"] for r in rows]}).scalars())
-    stored = {row["id"]: dict(row) for row in _run(connection, _STATE_UPDATE, rows).mappings()}
+    update = _STATE_UPDATE if whole_rows else _STATE_UPDATE_IDS
+    stored = {row["id"]: dict(row) for row in _run(connection, update, rows).mappings()}
     back = [
         {"p_at": r["now"], "p_robot": r["id"]} for r in rows if r["id"] in offline & set(stored)
     ]

@@ -19,8 +19,7 @@ _STATE_FIELDS = (
     "id int, token_hash text, now timestamptz, layer text, battery float8, docked boolean, "
     "x float8, y float8, yaw float8, beacon text, data jsonb"
 )
-_STATES = text(
-    f"""
+_STATES_SQL = f"""
     WITH v AS (SELECT * FROM jsonb_to_recordset(CAST(:p_batch AS jsonb)) AS v({_STATE_FIELDS})),
     free AS (
         SELECT robots.id, robots.online AS was_online FROM robots JOIN v ON v.id = robots.id
@@ -53,9 +52,12 @@ _STATES = text(
             FROM stored JOIN v ON v.id = stored.id
         ) AS e ORDER BY e.ord, e.robot_id
     )
-    SELECT * FROM stored
+    SELECT {{columns}} FROM stored
     """
-).columns(*Robot.__table__.c)
+_STATES = text(_STATES_SQL.replace("{columns}", "*")).columns(*Robot.__table__.c)
+# when no one follows the stream, only which robots were stored (converting whole rows cost
+# the writer thread more of the interpreter's time than anything else it did)
+_STATES_IDS = text(_STATES_SQL.replace("{columns}", "id")).columns(Robot.__table__.c.id)
 _POLLS = text(
     """
     WITH v AS (
@@ -76,9 +78,15 @@ _POLLS = text(
 )
 
 
-def store_states(connection: Connection, rows: list[dict[str, Any]]) -> dict[int, dict]:
-    """Stores and logs the state rows (one per robot); the new row of each robot stored."""
+def store_states(
+    connection: Connection, rows: list[dict[str, Any]], *, whole_rows: bool = True
+) -> dict[int, dict]:
+    """Stores and logs the state rows (one per robot); the new row of each robot stored (or
+    only its id, unless `whole_rows`)."""
     batch = json.dumps([{**row, "now": row["now"].isoformat()} for row in rows])
+    if not whole_rows:
+        ids = connection.execute(_STATES_IDS, {"p_batch": batch}).scalars()
+        return {robot_id: {"id": robot_id} for robot_id in ids}
     result = connection.execute(_STATES, {"p_batch": batch}).mappings()
     return {row["id"]: dict(row) for row in result}
 

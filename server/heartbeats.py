@@ -46,6 +46,8 @@ class HeartbeatWriter:
         # On PostgreSQL a writer keeps its own connection (no pool checkout and ping per
         # batch); SQLite's one connection is shared with the full path, so it is borrowed.
         self._own_connection = app.state.engine.dialect.name != "sqlite"
+        # what each robot's last lean beacon left (PostgreSQL: a beacon then needs no read)
+        self._known: dict[int, dict] | None = {} if self._own_connection else None
         self._connection: Any = None
         self._queue: queue.SimpleQueue[_Pending | None] = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
@@ -171,7 +173,12 @@ class HeartbeatWriter:
         args = {"connection": session.connection(), "robot_id": item.robot_id}
         try:
             found = lean_beacon(
-                **args, token=item.token, report=item.report, view=view, now=item.now
+                **args,
+                token=item.token,
+                report=item.report,
+                view=view,
+                now=item.now,
+                known=self._known,
             )
         except DomainError as exc:
             return exc

@@ -28,6 +28,7 @@ _CURRENT_LEG = and_(
 _READ = (
     select(
         _ROBOTS.c.id,
+        _ROBOTS.c.token_hash,
         _ROBOTS.c.trip_id,
         _ROBOTS.c.online,
         _ROBOTS.c.watch_state,
@@ -81,33 +82,65 @@ def lean_beacon(
     report: BeaconReport,
     view: MapView,
     now: datetime,
+    known: dict[int, dict[str, Any]] | None = None,
 ) -> tuple[BeaconAnswer, dict[str, Any]] | None:
-    """The instruction and the robot's new row, or None when the full path must answer."""
+    """The instruction and the robot's new row, or None when the full path must answer.
+
+    `known` (PostgreSQL) holds what each robot's last lean beacon left in its row: a beacon
+    decided from it is written at once, with no read first, since the write stores only if the
+    robot and its leg are still so; if they are not, the row is read and decided again."""
     beacon = view.check_node(report.beacon, "beacon")
-    row = (
-        connection.execute(_READ, {"p_id": robot_id, "p_token_hash": hash_token(token)})
-        .mappings()
-        .first()
-    )
-    if row is None or not row["online"] or row["watch_state"]:
+    token_hash = hash_token(token)
+    remembered = known.pop(robot_id, None) if known is not None else None
+    if remembered is not None and remembered["token_hash"] == token_hash:
+        found = _decide_and_write(connection, remembered, beacon, report, view, now)
+        if found is not None:
+            return _remember(known, found)
+    row = connection.execute(_READ, {"p_id": robot_id, "p_token_hash": token_hash}).mappings()
+    row = row.first()
+    if row is None:
+        return None
+    found = _decide_and_write(connection, dict(row), beacon, report, view, now)
+    return None if found is None else _remember(known, found)
+
+
+def _decide_and_write(
+    connection: Connection,
+    row: dict[str, Any],
+    beacon: str,
+    report: BeaconReport,
+    view: MapView,
+    now: datetime,
+) -> tuple[BeaconAnswer, dict[str, Any], dict[str, Any]] | None:
+    """The instruction, the robot's new row and what the next beacon may assume, or None if
+    this row is not the lean path's (or, on PostgreSQL, is no longer as `row` says)."""
+    if not row["online"] or row["watch_state"]:
         return None
     previous = row["last_beacon"] if row["last_beacon"] != beacon else row["previous_beacon"]
     answer, route = _answer(row, beacon, previous, view)
     if answer is None:
         return None
     docking = answer.instruction == "dock"
-    values = {
-        "beacon": beacon,
-        "previous": previous,
-        "watch": docking,
-    }
+    values = {"beacon": beacon, "previous": previous, "watch": docking}
     leg = None
     if row["leg_id"] is not None and (route != row["route"] or docking):
         leg = (row["leg_id"], route, "docking" if docking else row["leg_status"])
     entries = _entries(report, answer, route, row["route"])
     write = write_beacon if connection.dialect.name == "postgresql" else _write_sqlite
     robot = write(connection, was=row, values=values, leg=leg, entries=entries, now=now)
-    return None if robot is None else (answer, robot)
+    if robot is None:
+        return None
+    after = {**row, "last_beacon": beacon, "previous_beacon": previous, "watch_state": docking}
+    if leg is not None:
+        after.update(route=leg[1], leg_status=leg[2])
+    return answer, robot, after
+
+
+def _remember(known: dict | None, found: tuple) -> tuple[BeaconAnswer, dict[str, Any]]:
+    answer, robot, after = found
+    if known is not None:
+        known[robot["id"]] = after
+    return answer, robot
 
 
 def _write_sqlite(

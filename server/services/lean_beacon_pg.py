@@ -4,9 +4,10 @@ three statements of `lean_beacon.py`). Fewer round trips matter here: after each
 writer thread waits for the interpreter's lock again, behind the event loop.
 
 The writer's connection is in autocommit (no BEGIN and COMMIT round trips), so the row read
-before is no longer locked: the statement locks the robot, then its leg (the order every
-robot call takes), and writes only if both are still as read. Otherwise it writes nothing and
-the full path answers, under its own locks."""
+before is no longer locked (or was not read at all: `lean_beacon`'s `known`): the statement
+locks the robot, then its leg (the order every robot call takes; a row another transaction
+holds is skipped, not waited for), and writes only if both are still as read. Otherwise it
+writes nothing, and the row is read again or the full path answers, under its own locks."""
 
 from __future__ import annotations
 
@@ -24,18 +25,19 @@ _WRITE = text(
     """
     WITH target AS (
         SELECT robots.id FROM robots
-        WHERE robots.id = :p_id AND robots.online AND NOT robots.watch_state
+        WHERE robots.id = :p_id AND robots.token_hash = CAST(:p_token_hash AS text)
+            AND robots.online AND NOT robots.watch_state
             AND robots.trip_id IS NOT DISTINCT FROM CAST(:p_trip AS integer)
             AND robots.last_beacon IS NOT DISTINCT FROM CAST(:p_was_last AS text)
             AND robots.previous_beacon IS NOT DISTINCT FROM CAST(:p_was_previous AS text)
-        FOR UPDATE
+        FOR UPDATE SKIP LOCKED
     ),
     current_leg AS (
         SELECT legs.id FROM legs
         WHERE legs.id = CAST(:p_leg AS integer) AND legs.status = CAST(:p_was_status AS text)
             AND CAST(legs.route AS jsonb) IS NOT DISTINCT FROM CAST(:p_was_route AS jsonb)
             AND EXISTS (SELECT 1 FROM target)
-        FOR UPDATE
+        FOR UPDATE SKIP LOCKED
     ),
     moved AS (
         UPDATE robots SET
@@ -79,6 +81,7 @@ def write_beacon(
     _leg_id, route, status = leg if leg is not None else (None, None, None)
     params = {
         "p_id": was["id"],
+        "p_token_hash": was["token_hash"],
         "p_trip": was["trip_id"],
         "p_was_last": was["last_beacon"],
         "p_was_previous": was["previous_beacon"],

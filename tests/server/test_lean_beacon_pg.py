@@ -88,3 +88,51 @@ async def test_a_leg_changed_since_the_read_is_not_written(hermes):
         with hermes.db() as session:
             leg = session.get(Leg, was["leg_id"])
             assert (leg.status, leg.route) == ("docking", ["B2"])
+
+
+def _statements(engine):
+    """The SQL the engine runs from now on (a list that fills as it runs)."""
+    from sqlalchemy import event
+
+    seen: list[str] = []
+    event.listen(engine, "before_cursor_execute", lambda *args: seen.append(args[2].strip()))
+    return seen
+
+
+async def _robot_at_i2(hermes):
+    """A robot from B3 bound for B5 (I1, I2, B5) whose beacon at I2 took the lean path: its
+    first move (I1) is watched, so it took the full path."""
+    robot = hermes.add_robot("r1", home="B3")
+    await hermes.heartbeat(robot, docked=True, last_beacon="B3")
+    delivery = await hermes.submit(pickup="Building 5", destination="Building 4")
+    assert (await hermes.request_trip(robot))["instruction"] == "start"
+    await hermes.beacon(robot, "I1")
+    assert (await hermes.beacon(robot, "I2"))["next"] == "B5"
+    return robot, delivery
+
+
+def _beacon_sql(seen: list[str]) -> list[str]:
+    """The first word of each statement of the lean beacon (its read, its write)."""
+    return [sql.split()[0] for sql in seen if "beacon" in sql]
+
+
+async def test_the_next_beacon_is_written_without_a_read(hermes):
+    robot, _delivery = await _robot_at_i2(hermes)
+    seen = _statements(hermes.app.state.engine)
+    assert (await hermes.beacon(robot, "B5"))["instruction"] == "dock"
+    assert _beacon_sql(seen) == ["WITH"]  # the write alone: no read before it
+    with hermes.db() as session:
+        assert session.get(Robot, robot.id).last_beacon == "B5"
+
+
+async def test_a_robot_changed_behind_the_lean_path_is_read_again(hermes):
+    robot, delivery = await _robot_at_i2(hermes)
+    cancelled = await hermes.staff_post(f"/api/v1/deliveries/{delivery['id']}/cancel")
+    assert cancelled.status_code == 200  # its trip ended: what the lean path knew is stale
+    seen = _statements(hermes.app.state.engine)
+    answer = await hermes.beacon(robot, "B5")
+    assert answer == {"instruction": "none", "node": "B5", "next": None, "trip_id": None}
+    assert _beacon_sql(seen) == ["WITH", "SELECT", "WITH"]  # refused, read, written
+    with hermes.db() as session:
+        moved = session.get(Robot, robot.id)
+        assert (moved.last_beacon, moved.previous_beacon, moved.trip_id) == ("B5", "I2", None)

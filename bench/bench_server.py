@@ -105,7 +105,13 @@ def parse_args() -> argparse.Namespace:
     add("--robots", type=lambda s: [int(x) for x in s.split(",")], default=[10, 100, 500],
         help="fleet sizes (default 10,100,500)")  # fmt: skip
     add("--backends", default="sqlite,postgres", help="sqlite,postgres (default both)")
-    add("--duration", type=float, default=20.0, help="measured seconds per level (default 20)")
+    add(
+        "--duration",
+        type=float,
+        default=40.0,
+        help="measured seconds per level (default 40: some 700 beacons at 500 robots, enough "
+        "for a p99 that is not one unlucky sample)",
+    )
     add("--warmup", type=float, default=4.0, help="seconds before measuring (default 4)")
     add("--beacon-interval", type=float, default=3.0,
         help="seconds between beacons of a robot on a leg (default 3)")  # fmt: skip

@@ -34,16 +34,28 @@ def _call_rows(backend: str, robots: int, fleet: dict) -> None:
 def _fleet_notes(backend: str, robots: int, fleet: dict) -> None:
     waits, lag, cpu = fleet["submit_to_assigned"], fleet["samples"]["(load loop lag)"], fleet["cpu"]
     if waits:
-        print(
-            f"{backend:9} {robots:6d} {'submit->assigned':16} n={len(waits)} "
-            f"mean {statistics.mean(waits) * 1000:.0f} ms, "
-            f"p50 {percentile(waits, 50) * 1000:.0f} ms, p99 {percentile(waits, 99) * 1000:.0f} ms"
-        )
+        print(f"{backend:9} {robots:6d} {'submit->assigned':16} {_assignment(fleet, waits)}")
     print(
         f"{backend:9} {robots:6d} {'cpu (cores)':16} server {cpu['server']:.2f}, "
         f"load process {cpu['load']:.2f}, whole machine {cpu['machine']:.2f} of 2; "
         f"load loop lag p99 {percentile(lag, 99) * 1000:.1f} ms"
     )
+
+
+def _assignment(fleet: dict, waits: list[float]) -> str:
+    """How long deliveries waited for a robot: those the submission itself assigned (the
+    staff's answer already says so: the submit call's latency), and those that waited."""
+    at_once, later = [w for w in waits if w == 0], [w for w in waits if w > 0]
+    submit = fleet["samples"].get("submit", [])
+    line = f"n={len(waits)}: {len(at_once)} assigned by the submission itself"
+    if at_once and submit:
+        line += f" (submit p50 {_ms(submit, 50).strip()} ms, p99 {_ms(submit, 99).strip()} ms)"
+    if later:
+        line += (
+            f"; {len(later)} waited for a robot: mean {statistics.mean(later):.1f} s, "
+            f"p50 {percentile(later, 50):.1f} s, p99 {percentile(later, 99):.1f} s"
+        )
+    return line
 
 
 def report(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) -> None:

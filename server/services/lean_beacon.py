@@ -155,35 +155,14 @@ def _write_sqlite(
     """The beacon's writes on SQLite: the robot's row, the leg if it changed, the log (in the
     transaction that read `was`, which holds the database: nothing can have changed)."""
     robot_id, trip_id = was["id"], was["trip_id"]
-    robot = (
-        connection.execute(
-            _MOVE,
-            {
-                "p_id": robot_id,
-                "p_beacon": values["beacon"],
-                "p_previous": values["previous"],
-                "p_watch": values["watch"],
-                "p_now": now,
-            },
-        )
-        .mappings()
-        .one()
-    )
+    move = {"p_id": robot_id, "p_now": now} | {f"p_{k}": v for k, v in values.items()}
+    robot = connection.execute(_MOVE, move).mappings().one()
     if leg is not None:
         connection.execute(_LEG, {"p_leg": leg[0], "p_route": leg[1], "p_status": leg[2]})
+    log = {"p_at": now, "p_robot": robot_id, "p_trip": trip_id}
     connection.execute(
         _LOG,
-        [
-            {
-                "p_at": now,
-                "p_source": source,
-                "p_kind": kind,
-                "p_robot": robot_id,
-                "p_trip": trip_id,
-                "p_data": data,
-            }
-            for source, kind, data in entries
-        ],
+        [{**log, "p_source": src, "p_kind": kind, "p_data": data} for src, kind, data in entries],
     )
     return dict(robot)
 

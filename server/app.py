@@ -138,7 +138,9 @@ def _start_writers(app: FastAPI, *, sqlite: bool) -> None:
     wait for it (and lose the race to the first), so one writer takes both there."""
     loop = asyncio.get_running_loop()
     app.state.heartbeats = HeartbeatWriter(app, loop)
-    beacons = None if sqlite else HeartbeatWriter(app, loop, name="hermes-beacons")
+    # the beacons' writer leaves the map's revision check to the others (heartbeats arrive
+    # every second): a beacon that made it waited one more round trip
+    beacons = None if sqlite else HeartbeatWriter(app, loop, "hermes-beacons", view_stale_s=5.0)
     app.state.beacons = beacons or app.state.heartbeats
 
 

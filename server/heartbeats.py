@@ -40,9 +40,14 @@ class HeartbeatWriter:
     """Stores heartbeats on the lean path in batches, on one thread that lives with the app."""
 
     def __init__(
-        self, app: Any, loop: asyncio.AbstractEventLoop, name: str = "hermes-heartbeats"
+        self,
+        app: Any,
+        loop: asyncio.AbstractEventLoop,
+        name: str = "hermes-heartbeats",
+        view_stale_s: float | None = None,
     ) -> None:
         self._app, self._loop = app, loop
+        self._view_stale_s = view_stale_s  # see MapCache.view
         # On PostgreSQL a writer keeps its own connection (no pool checkout and ping per
         # batch); SQLite's one connection is shared with the full path, so it is borrowed.
         self._own_connection = app.state.engine.dialect.name != "sqlite"
@@ -127,7 +132,7 @@ class HeartbeatWriter:
         outcomes: dict[int, Any] = {}
         try:
             with self._session() as session:
-                view = self._app.state.map_cache.view(session)
+                view = self._app.state.map_cache.view(session, self._view_stale_s)
                 for segment in _segments(batch):
                     self._segment(session, view, segment, outcomes)
                 session.commit()

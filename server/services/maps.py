@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from datetime import datetime
 from typing import Any
 
@@ -155,17 +156,23 @@ class MapView:
 class MapCache:
     """Keeps the routing view of the map in use, rebuilt when the map's revision changes."""
 
-    def __init__(self, recheck_s: float = 1.0) -> None:
+    def __init__(
+        self, recheck_s: float = 1.0, monotonic: Callable[[], float] = time.monotonic
+    ) -> None:
         self._view: MapView | None = None
         self._recheck_s = recheck_s  # how stale a view may be before the revision is re-read
+        self._monotonic = monotonic
         self._checked_at = -math.inf
 
-    def view(self, session: Session) -> MapView:
-        """The view of the current map (NotFound before any map is imported)."""
-        if self._view is not None and time.monotonic() - self._checked_at < self._recheck_s:
+    def view(self, session: Session, stale_s: float | None = None) -> MapView:
+        """The view of the current map (NotFound before any map is imported). A caller that
+        must not wait for the revision's query (a beacon) may accept an older check (`stale_s`,
+        more than the cache's own): others make the check meanwhile."""
+        stale_s = self._recheck_s if stale_s is None else max(stale_s, self._recheck_s)
+        if self._view is not None and self._monotonic() - self._checked_at < stale_s:
             return self._view
         key = current_map_key(session)
-        self._checked_at = time.monotonic()
+        self._checked_at = self._monotonic()
         if key is None:
             raise NotFound("no tunnel map has been imported yet", code="no_map")
         if self._view is None or self._view.key != key:

@@ -204,3 +204,24 @@ async def test_a_database_that_stays_busy_is_a_503_not_a_crash(tmp_path, clock, 
                 )
     assert_error(response, 503, "database_busy")
     assert response.headers["retry-after"] == "1"
+
+
+async def test_the_map_cache_sees_a_closed_tunnel_within_its_recheck_time(hermes):
+    from server.services.maps import MapCache
+
+    now = [0.0]
+    cache = MapCache(recheck_s=1.0, monotonic=lambda: now[0])
+    with hermes.db() as session:
+        before = cache.view(session)
+    assert before.topology.route("B2", "B4") is not None
+    tunnels = (await hermes.client.get("/api/v1/map", headers=hermes.staff)).json()["tunnels"]
+    spine = next(t for t in tunnels if {t["a"], t["b"]} == {"I1", "I2"})
+    await hermes.staff_post(f"/api/v1/map/tunnels/{spine['id']}/close")
+    with hermes.db() as session:
+        now[0] = 0.9
+        assert cache.view(session) is before  # checked less than a second ago
+        now[0] = 1.5
+        assert cache.view(session, stale_s=5.0) is before  # a beacon leaves the check to others
+        after = cache.view(session)
+        assert after.key[1] == before.key[1] + 1 and after.topology.route("B2", "B4") is None
+        assert cache.view(session, stale_s=5.0) is after

@@ -79,7 +79,8 @@ def end_dwells(*, session: Session, now: datetime, settings: Settings, view: Map
             if _lock_robot(connection, robot_id):
                 change = TripChange.load(connection, trip_id, now=now, publish=publish)
                 change.apply_dwell(view, settings)
-                change.store()
+                if change.entries:  # the robot's own call may have applied it meanwhile
+                    change.store()
             session.commit()
             connection = session.connection()
 

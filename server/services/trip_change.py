@@ -210,10 +210,7 @@ class TripChange:
         self.publish("robot", robot_read(SimpleNamespace(**self.robot)).model_dump(mode="json"))
 
     def store(self) -> None:
-        """Writes the legs, the trip, the robot, the delivery, its new steps and the log (if a
-        transition happened: each one logs)."""
-        if not self.entries:
-            return
+        """Writes the legs, the trip, the robot, the delivery, its new steps and the log."""
         run = self.connection.execute
         new = [vars(leg) for leg in self.trip.legs if getattr(leg, "id", None) is None]
         old = [leg for leg in self.trip.legs if getattr(leg, "id", None) is not None]

@@ -86,10 +86,18 @@ async def feeder(conn: Connection, rec: Recorder, setup: dict, stop: asyncio.Eve
         await asyncio.sleep(1.0 / per_s)
 
 
+async def bare_probe(conn: Connection, rec: Recorder, stop: asyncio.Event, rng) -> None:
+    """The bare endpoint (no auth, no database) called 10 times a second beside the fleet: what
+    the machine and the HTTP stack add by themselves in this run, to read the others against."""
+    while not stop.is_set():
+        await rec.call(conn, "(bare)", "/bench/bare/0", STATE, {})
+        await asyncio.sleep(0.05 + 0.1 * rng.random())
+
+
 async def run_fleet(port: int, setup: dict, args: argparse.Namespace) -> dict:
     """Drives the whole fleet; returns the latencies and CPU shares measured after the warm-up."""
     rec, stop = Recorder(), asyncio.Event()
-    conns = [Connection("127.0.0.1", port) for _ in range(len(setup["robots"]) + 1)]
+    conns = [Connection("127.0.0.1", port) for _ in range(len(setup["robots"]) + 2)]
     robots = [
         Robot(c, rec, r, args.beacon_interval) for c, r in zip(conns, setup["robots"], strict=False)
     ]
@@ -99,7 +107,9 @@ async def run_fleet(port: int, setup: dict, args: argparse.Namespace) -> dict:
     ]
     per_s = max(0.5, len(robots) / 100)  # 5 deliveries/s at 500 robots
     feed = feeder(conns[-1], rec, setup, stop, random.Random(args.seed), per_s)
+    probe = bare_probe(conns[-2], rec, stop, random.Random(args.seed + 1))
     tasks += [asyncio.create_task(feed), asyncio.create_task(loop_lag(stop, rec))]
+    tasks.append(asyncio.create_task(probe))
     await asyncio.sleep(args.warmup)
     rec.measuring, cpu, started = True, CpuMeter(args.server_pid), time.perf_counter()
     await asyncio.sleep(args.duration)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import statistics
 
-CALLS = ("state", "beacon", "request_trip", "events", "submit")
+CALLS = ("state", "beacon", "request_trip", "events", "submit", "(bare)")
 BEACON_P99_MS, STATE_SHARE = 20.0, 0.50  # the targets
 
 
@@ -88,7 +88,12 @@ def _targets(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) ->
         if robots == 500 and beacons:
             p99 = percentile(beacons, 99) * 1000
             verdict = "met" if p99 <= BEACON_P99_MS else "MISSED"
-            print(f"target {backend:9} beacon p99 at 500 robots <= 20 ms: {p99:.1f} ms, {verdict}")
+            bare = fleet["samples"].get("(bare)", [])
+            noise = f" (bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms)" if bare else ""
+            print(
+                f"target {backend:9} beacon p99 at 500 robots <= 20 ms: {p99:.1f} ms, "
+                f"{verdict}{noise}"
+            )
     for backend, sat in saturations.items():
         share = sat["state"] / sat["bare"]
         verdict = "met" if share >= STATE_SHARE else "MISSED"

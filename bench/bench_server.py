@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import signal
 import socket
 import subprocess
 import sys
@@ -134,6 +135,8 @@ def main() -> None:
         return load_main(args)
     if args.quick:
         args.robots, args.duration, args.warmup, args.saturation_duration = [10, 100], 8.0, 3.0, 4.0
+    # stopped by a signal, the run still stops its server and drops its database
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit("bench_server: stopped"))
     rows, saturations = [], {}
     for backend in args.backends.split(","):
         for robots in args.robots:

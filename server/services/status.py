@@ -6,8 +6,8 @@ from datetime import datetime
 
 from sqlalchemy.orm import Session
 
-from server.models import Delivery, Robot, Trip
-from server.schemas import delivery_read, robot_read, trip_read
+from server.models import Delivery, Robot
+from server.schemas import delivery_read, robot_read
 from server.services import events
 
 
@@ -49,8 +49,3 @@ def publish_delivery(session: Session, delivery: Delivery) -> None:
 def publish_robot(session: Session, robot: Robot) -> None:
     """Queues the robot's new state for the stream."""
     events.publish(session, "robot", robot_read(robot).model_dump(mode="json"))
-
-
-def publish_trip(session: Session, trip: Trip) -> None:
-    """Queues the trip's new state for the stream."""
-    events.publish(session, "trip", trip_read(trip).model_dump(mode="json"))

@@ -48,7 +48,7 @@ class TripChange:
     ) -> None:
         self.connection, self.robot, self.delivery, self.trip = connection, robot, delivery, trip
         self.now, self.publish = now, publish
-        self.steps = _steps(connection, delivery["id"])
+        self._steps: list[dict[str, Any]] | None = None  # read when a status first changes
         self.new_steps: list[dict[str, Any]] = []
         self.entries: list[dict[str, Any]] = []
 
@@ -89,7 +89,7 @@ class TripChange:
 
     def current_leg(self) -> Any:
         """The leg started and not yet done."""
-        return next((leg for leg in self.trip.legs if leg.status not in ("pending", "done")), None)
+        return current_leg(self.trip)
 
     def start_leg(self, leg: Any, view: MapView) -> None:
         """Starts a leg from where the robot is; a robot already at its dock arrives at once."""
@@ -179,7 +179,9 @@ class TripChange:
         if reason is not None or status in ("queued", "failed", "cancelled"):
             delivery["reason"] = reason
         step = {"status": status, "at": self.now, "reason": reason}
-        self.steps.append(step)
+        if self._steps is None:
+            self._steps = _steps(self.connection, delivery["id"])
+        self._steps.append(step)
         self.new_steps.append({**step, "delivery_id": delivery["id"]})
         self.log(
             f"delivery_{status}",
@@ -188,7 +190,7 @@ class TripChange:
             robot_id=delivery["robot_id"],
             trip_id=delivery["trip_id"],
         )
-        view = SimpleNamespace(**delivery, steps=[SimpleNamespace(**s) for s in self.steps])
+        view = SimpleNamespace(**delivery, steps=[SimpleNamespace(**s) for s in self._steps])
         self.publish("delivery", delivery_read(view).model_dump(mode="json"))
 
     # -- the log, the stream, the database --
@@ -226,6 +228,11 @@ class TripChange:
         if self.entries:
             run(insert(_EVENTS), self.entries)
         self.new_steps, self.entries = [], []
+
+
+def current_leg(trip: Any) -> Any:
+    """The leg of a trip (a row or an ORM object) started and not yet done, or None."""
+    return next((leg for leg in trip.legs if leg.status not in ("pending", "done")), None)
 
 
 def dwell_over(leg: Any, now: datetime, settings: Settings) -> bool:

@@ -14,7 +14,7 @@ from server.protocol import LegInfo, TripNone, TripStart
 from server.services import dispatch, events
 from server.services.maps import MapView
 from server.services.status import set_delivery_status
-from server.services.trip_change import TripChange, dwell_over
+from server.services.trip_change import TripChange, current_leg, dwell_over
 from server.settings import Settings
 
 UNDER_WAY = ("active", "docking")
@@ -149,11 +149,6 @@ def current_trip(session: Session, robot: Robot) -> Trip | None:
     if robot.trip_id is None:
         return None
     return session.get(Trip, robot.trip_id, options=[selectinload(Trip.legs)])
-
-
-def current_leg(trip: Trip) -> Leg | None:
-    """The leg started and not yet done."""
-    return next((leg for leg in trip.legs if leg.status not in ("pending", "done")), None)
 
 
 def _start_answer(trip: Trip, leg: Leg) -> TripStart:

@@ -30,6 +30,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from server_app import database, populate, serve  # noqa: E402
+from server_http import StallProbe  # noqa: E402
 from server_load import load_main  # noqa: E402
 from server_report import report  # noqa: E402
 
@@ -90,7 +91,9 @@ def run_level(backend: str, robots: int, args) -> tuple[dict, dict | None]:
         json.dump(populate(url, robots), setup_file)
         setup_file.flush()
         with server_process(url) as (port, pid):
+            probe = StallProbe(start_after_s=args.warmup)
             fleet = load_process(port, pid, setup_file.name, "fleet", args)
+            fleet["samples"]["(machine stall)"] = probe.stop()
             saturation = None
             if robots == max(args.robots):
                 saturation = load_process(port, pid, setup_file.name, "saturation", args)

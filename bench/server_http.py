@@ -8,6 +8,7 @@ import asyncio
 import contextlib
 import json
 import os
+import threading
 import time
 from collections import defaultdict
 
@@ -127,3 +128,30 @@ def _machine_busy() -> float:
     with open("/proc/stat") as stat:
         values = [int(v) for v in stat.readline().split()[1:]]
     return (sum(values[:8]) - values[3] - values[4]) / os.sysconf("SC_CLK_TCK")
+
+
+class StallProbe:
+    """The machine's own stalls: how late a 10 ms sleep wakes up, on a thread of the otherwise
+    idle benchmark process, from `start_after_s` (the load process's warm-up) until `stop`.
+    Whatever the hypervisor or the kernel takes from every process shows here, with none of the
+    server's or the load's work in it."""
+
+    def __init__(self, start_after_s: float, period_s: float = 0.01) -> None:
+        self.samples: list[float] = []
+        self._start_at, self._period = time.perf_counter() + start_after_s, period_s
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="stall-probe", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            start = time.perf_counter()
+            time.sleep(self._period)
+            if start >= self._start_at:
+                self.samples.append(time.perf_counter() - start - self._period)
+
+    def stop(self) -> list[float]:
+        """Stops the probe; the lateness of each wake-up, in seconds."""
+        self._stop.set()
+        self._thread.join()
+        return self.samples

@@ -40,6 +40,12 @@ def _fleet_notes(backend: str, robots: int, fleet: dict) -> None:
         f"load process {cpu['load']:.2f}, whole machine {cpu['machine']:.2f} of 2; "
         f"load loop lag p99 {percentile(lag, 99) * 1000:.1f} ms"
     )
+    if stall := fleet["samples"].get("(machine stall)"):
+        print(
+            f"{backend:9} {robots:6d} {'machine stall':16} an idle thread's 10 ms sleep woke "
+            f"late by p50 {_ms(stall, 50).strip()} ms, p99 {_ms(stall, 99).strip()} ms, "
+            f"max {max(stall) * 1000:.1f} ms (n={len(stall)})"
+        )
 
 
 def _assignment(fleet: dict, waits: list[float]) -> str:
@@ -89,7 +95,11 @@ def _targets(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) ->
             p99 = percentile(beacons, 99) * 1000
             verdict = "met" if p99 <= BEACON_P99_MS else "MISSED"
             bare = fleet["samples"].get("(bare)", [])
-            noise = f" (bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms)" if bare else ""
+            stall = fleet["samples"].get("(machine stall)", [])
+            noise = f"bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms" if bare else ""
+            if stall:
+                noise += f"; an idle thread woke late by p99 {_ms(stall, 99).strip()} ms"
+            noise = f" ({noise.lstrip('; ')})" if noise else ""
             print(
                 f"target {backend:9} beacon p99 at 500 robots <= 20 ms: {p99:.1f} ms, "
                 f"{verdict}{noise}"

@@ -15,6 +15,7 @@ from sqlalchemy import event
 from starlette.concurrency import run_in_threadpool
 
 from server import errors
+from server.beacons_pg import AsyncBeacons
 from server.db import make_engine, make_session_factory
 from server.heartbeats import HeartbeatWriter
 from server.robot_lane import RobotLane
@@ -91,8 +92,9 @@ async def _shut_down(app: FastAPI, sweep: asyncio.Task | None, fanout) -> None:
         sweep.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await sweep
-    for writer in {id(w): w for w in (app.state.heartbeats, app.state.beacons)}.values():
-        writer.close()
+    app.state.heartbeats.close()
+    if app.state.beacons is not app.state.heartbeats:
+        await app.state.beacons.close()
     if fanout is not None:
         fanout.close()
     app.state.bus.close()
@@ -131,17 +133,14 @@ def _start_fanout(settings: Settings, bus: EventBus, *, postgres: bool):
 
 
 def _start_writers(app: FastAPI, *, sqlite: bool) -> None:
-    """The group-commit writers: heartbeats and idle polls; beacons.
+    """The lean path's writers: the group-commit writer of heartbeats and idle polls; beacons.
 
-    On PostgreSQL, beacons (which wait for an instruction) have their own writer and never
-    queue behind a batch of heartbeats. SQLite has one connection: a second writer would only
-    wait for it (and lose the race to the first), so one writer takes both there."""
-    loop = asyncio.get_running_loop()
-    app.state.heartbeats = HeartbeatWriter(app, loop)
-    # the beacons' writer leaves the map's revision check to the others (heartbeats arrive
-    # every second): a beacon that made it waited one more round trip
-    beacons = None if sqlite else HeartbeatWriter(app, loop, "hermes-beacons", view_stale_s=5.0)
-    app.state.beacons = beacons or app.state.heartbeats
+    On PostgreSQL, beacons (which wait for an instruction) run on the event loop over async
+    psycopg (`AsyncBeacons`), and never queue behind a batch of heartbeats or cross a thread.
+    SQLite has one connection: a second writer would only wait for it (and lose the race to
+    the first), so the one writer takes beacons too there."""
+    app.state.heartbeats = HeartbeatWriter(app, asyncio.get_running_loop())
+    app.state.beacons = app.state.heartbeats if sqlite else AsyncBeacons(app)
 
 
 def _session_factory(engine, bus: EventBus):

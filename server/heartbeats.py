@@ -1,8 +1,8 @@
 """Group commit for heartbeats: a writer thread stores the pending state reports (and idle
 robots' trip requests while nothing is queued) of many robots in one transaction (on
 PostgreSQL, in a few statements that each stand alone, in autocommit); each request is answered
-once its report is committed. The app runs two writers, one for heartbeats and
-polls, one for beacons, so that an instruction never waits behind a batch of heartbeats."""
+once its report is committed. On SQLite the writer takes beacons too; on PostgreSQL they run on
+the event loop (`server/beacons_pg.py`), and an instruction never waits behind a batch."""
 
 from __future__ import annotations
 
@@ -44,15 +44,11 @@ class HeartbeatWriter:
         app: Any,
         loop: asyncio.AbstractEventLoop,
         name: str = "hermes-heartbeats",
-        view_stale_s: float | None = None,
     ) -> None:
         self._app, self._loop = app, loop
-        self._view_stale_s = view_stale_s  # see MapCache.view
         # On PostgreSQL a writer keeps its own connection (no pool checkout and ping per
         # batch); SQLite's one connection is shared with the full path, so it is borrowed.
         self._own_connection = app.state.engine.dialect.name != "sqlite"
-        # what each robot's last lean beacon left (PostgreSQL: a beacon then needs no read)
-        self._known: dict[int, dict] | None = {} if self._own_connection else None
         self._connection: Any = None
         self._queue: queue.SimpleQueue[_Pending | None] = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
@@ -132,7 +128,7 @@ class HeartbeatWriter:
         outcomes: dict[int, Any] = {}
         try:
             with self._session() as session:
-                view = self._app.state.map_cache.view(session, self._view_stale_s)
+                view = self._app.state.map_cache.view(session)
                 for segment in _segments(batch):
                     self._segment(session, view, segment, outcomes)
                 session.commit()
@@ -183,7 +179,6 @@ class HeartbeatWriter:
                 report=item.report,
                 view=view,
                 now=item.now,
-                known=self._known,
             )
         except DomainError as exc:
             return exc

@@ -90,12 +90,14 @@ async def test_a_leg_changed_since_the_read_is_not_written(hermes):
             assert (leg.status, leg.route) == ("docking", ["B2"])
 
 
-def _statements(engine):
-    """The SQL the engine runs from now on (a list that fills as it runs)."""
+def _statements(app):
+    """The SQL the app runs from now on, on its engine and on the beacons' own (a list that
+    fills as it runs)."""
     from sqlalchemy import event
 
     seen: list[str] = []
-    event.listen(engine, "before_cursor_execute", lambda *args: seen.append(args[2].strip()))
+    for engine in (app.state.engine, app.state.beacons.engine.sync_engine):
+        event.listen(engine, "before_cursor_execute", lambda *args: seen.append(args[2].strip()))
     return seen
 
 
@@ -118,7 +120,7 @@ def _beacon_sql(seen: list[str]) -> list[str]:
 
 async def test_the_next_beacon_is_written_without_a_read(hermes):
     robot, _delivery = await _robot_at_i2(hermes)
-    seen = _statements(hermes.app.state.engine)
+    seen = _statements(hermes.app)
     assert (await hermes.beacon(robot, "B5"))["instruction"] == "dock"
     assert _beacon_sql(seen) == ["WITH"]  # the write alone: no read before it
     with hermes.db() as session:
@@ -129,10 +131,64 @@ async def test_a_robot_changed_behind_the_lean_path_is_read_again(hermes):
     robot, delivery = await _robot_at_i2(hermes)
     cancelled = await hermes.staff_post(f"/api/v1/deliveries/{delivery['id']}/cancel")
     assert cancelled.status_code == 200  # its trip ended: what the lean path knew is stale
-    seen = _statements(hermes.app.state.engine)
+    seen = _statements(hermes.app)
     answer = await hermes.beacon(robot, "B5")
     assert answer == {"instruction": "none", "node": "B5", "next": None, "trip_id": None}
     assert _beacon_sql(seen) == ["WITH", "SELECT", "WITH"]  # refused, read, written
     with hermes.db() as session:
         moved = session.get(Robot, robot.id)
         assert (moved.last_beacon, moved.previous_beacon, moved.trip_id) == ("B5", "I2", None)
+
+
+def _threads_of_beacon_sql(app) -> list[int]:
+    """The thread of each lean beacon statement from now on, on the beacons' own engine."""
+    import threading
+
+    from sqlalchemy import event
+
+    seen: list[int] = []
+
+    def record(_conn, _cursor, sql, *_args):
+        if "beacon" in sql:
+            seen.append(threading.get_ident())
+
+    event.listen(app.state.beacons.engine.sync_engine, "before_cursor_execute", record)
+    return seen
+
+
+async def test_a_beacon_is_stored_on_the_event_loop_s_own_thread(hermes):
+    import threading
+
+    robot, _delivery = await _robot_at_i2(hermes)
+    threads = _threads_of_beacon_sql(hermes.app)
+    assert (await hermes.beacon(robot, "B5"))["instruction"] == "dock"
+    assert threads == [threading.get_ident()]  # no hand-off to a writer thread and back
+
+
+def _kill_beacon_connections(hermes) -> int:
+    """Ends the server side of the beacons' connections, as a database restart would."""
+    from sqlalchemy import text
+
+    from server.beacons_pg import APPLICATION_NAME
+
+    with hermes.db() as session:
+        killed = session.execute(
+            text(
+                "SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+                "WHERE application_name = :name AND datname = current_database()"
+            ),
+            {"name": APPLICATION_NAME},
+        ).all()
+    return len(killed)
+
+
+async def test_a_beacon_on_a_lost_connection_is_answered_on_a_new_one(hermes):
+    robot, _delivery = await _robot_at_i2(hermes)
+    assert _kill_beacon_connections(hermes) >= 1
+    logged = _beacons_logged(hermes)
+    for _ in range(3):  # every connection it holds is dead: each is replaced in turn
+        answer = await hermes.beacon(robot, "B5")
+        assert answer["instruction"] == "dock"
+    assert _beacons_logged(hermes) == logged + 3  # each report logged once, none lost
+    with hermes.db() as session:
+        assert session.get(Robot, robot.id).last_beacon == "B5"

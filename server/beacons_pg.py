@@ -1,0 +1,126 @@
+"""PostgreSQL's beacons on the event loop: the lean beacon (`lean_beacon`) run over async
+psycopg, so that a robot waiting for its instruction crosses no thread.
+
+On the threaded writers a beacon was handed to a writer thread and its answer handed back to
+the event loop; each hand-off waited for the interpreter's lock, behind whatever the other
+thread was running (up to a 5 ms switch interval each). Here the event loop sends the statement
+itself and awaits its answer like any other socket. The code that decides and writes is the
+same function the writers run: SQLAlchemy's `run_sync` runs it in a greenlet whose database
+calls await the async driver.
+
+A few connections of its own, in autocommit (the lean statements stand alone; see
+`lean_beacon_pg`), each running one beacon at a time. SQLite keeps the threaded writer: its
+driver has no async interface, and its one connection is shared with the full path."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+from datetime import datetime
+from types import SimpleNamespace
+from typing import Any
+
+from sqlalchemy.engine import Connection, make_url
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine, create_async_engine
+from sqlalchemy.orm import Session
+
+from server.protocol import BeaconAnswer, BeaconReport
+from server.schemas import robot_read
+from server.services.lean_beacon import lean_beacon
+
+CONNECTIONS = 3  # beacons at once; at 500 robots some 20 a second arrive, each ~1 ms long
+APPLICATION_NAME = "hermes-beacons"
+VIEW_STALE_S = 5.0  # the map's revision check is left to the heartbeats (see MapCache.view)
+
+
+def async_url(url: str) -> str:
+    """The database URL with psycopg as its driver (which has an async interface)."""
+    return make_url(url).set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
+
+
+class AsyncBeacons:
+    """Beacons on the lean path, over async psycopg on the event loop (PostgreSQL only)."""
+
+    def __init__(self, app: Any, connections: int = CONNECTIONS) -> None:
+        self._app = app
+        url = async_url(app.state.settings.database_url)
+        # its own connections, kept open: no pool checkout, no ping, no reset per beacon
+        self.engine: AsyncEngine = create_async_engine(
+            url,
+            pool_size=connections,
+            max_overflow=0,
+            isolation_level="AUTOCOMMIT",
+            connect_args={"application_name": APPLICATION_NAME},  # in pg_stat_activity
+        )
+        self._idle: asyncio.Queue[AsyncConnection | None] = asyncio.Queue()
+        self._connections = connections
+        for _ in range(connections):
+            self._idle.put_nowait(None)  # opened when first needed
+        # what each robot's last lean beacon left (a beacon then needs no read)
+        self._known: dict[int, dict] = {}
+
+    async def beacon(
+        self, robot_id: int, token: str, report: BeaconReport, now: datetime
+    ) -> BeaconAnswer | None:
+        """The instruction once stored, None for the full path; a DomainError of the report
+        (an unknown beacon) or the database's error is raised."""
+        connection, kept = await self._idle.get(), None
+        try:
+            kept, found = await self._run(connection, robot_id, token, report, now)
+        finally:
+            self._idle.put_nowait(kept)  # None if it failed: the next beacon opens a new one
+        if found is None:
+            return None
+        answer, robot = found
+        if self._app.state.bus.has_audience:
+            payload = robot_read(SimpleNamespace(**robot)).model_dump(mode="json")
+            self._app.state.bus.publish([("robot", payload)])
+        return answer
+
+    async def _run(
+        self, connection: AsyncConnection | None, *args: Any
+    ) -> tuple[AsyncConnection | None, Any]:
+        """(the connection to keep, the lean beacon's outcome) on `connection`, opened if None.
+        A kept connection that fails is replaced and the beacon tried once more on a new one:
+        after a database restart, every connection kept from before is dead."""
+        kept = connection is not None
+        try:
+            connection = connection or await self.engine.connect()
+            return connection, await connection.run_sync(self._lean, *args)
+        except OperationalError:
+            await _discard(connection)
+            if not kept:
+                raise
+        except BaseException:
+            await _discard(connection)  # it may be mid-statement
+            raise
+        return await self._run(None, *args)
+
+    def _lean(
+        self, connection: Connection, robot_id: int, token: str, report: BeaconReport, now: datetime
+    ) -> tuple[BeaconAnswer, dict[str, Any]] | None:
+        """The writers' lean beacon, on this (greenlet-bridged) connection."""
+        with Session(bind=connection) as session:
+            view = self._app.state.map_cache.view(session, VIEW_STALE_S)
+        return lean_beacon(
+            connection=connection,
+            robot_id=robot_id,
+            token=token,
+            report=report,
+            view=view,
+            now=now,
+            known=self._known,
+        )
+
+    async def close(self) -> None:
+        """Closes the connections (a beacon still running finishes first)."""
+        for _ in range(self._connections):
+            await _discard(await self._idle.get())
+        await self.engine.dispose()
+
+
+async def _discard(connection: AsyncConnection | None) -> None:
+    if connection is not None:
+        with contextlib.suppress(Exception):
+            await connection.close()

@@ -84,7 +84,9 @@ class HeartbeatWriter:
 
     def _run(self) -> None:
         while (batch := self._take()) is not None:
-            self._write(batch)
+            for part in _beacons_first(batch):
+                if part:
+                    self._write(part)
         self._drop_connection()
 
     def _session(self) -> Any:
@@ -205,6 +207,19 @@ def _checked(item: _Pending, view: Any, outcomes: dict[int, Any]) -> bool:
         outcomes[id(item)] = exc
         return False
     return True
+
+
+def _beacons_first(batch: list[_Pending]) -> tuple[list[_Pending], list[_Pending]]:
+    """The batch's beacons (of robots with nothing else in the batch), then the rest in order:
+    the beacons are committed and answered in a transaction of their own, first, so that a
+    robot waiting for its instruction (SQLite, where this writer takes beacons too) does not
+    wait for the batch's heartbeats as well."""
+    seen: dict[int, int] = {}
+    for item in batch:
+        seen[item.robot_id] = seen.get(item.robot_id, 0) + 1
+    first = [item for item in batch if item.kind == "beacon" and seen[item.robot_id] == 1]
+    chosen = {id(item) for item in first}
+    return first, [item for item in batch if id(item) not in chosen]
 
 
 def _segments(batch: list[_Pending]) -> list[list[_Pending]]:

@@ -147,3 +147,17 @@ def test_a_batch_is_cut_where_a_robot_reports_twice():
     items = [SimpleNamespace(robot_id=r) for r in (1, 2, 1, 3, 3, 2)]
     segments = [[item.robot_id for item in s] for s in _segments(items)]
     assert segments == [[1, 2], [1, 3], [3, 2]]
+
+
+def test_a_batch_s_beacons_go_first_unless_their_robot_reported_before_them():
+    from types import SimpleNamespace
+
+    from server.heartbeats import _beacons_first
+
+    kinds = [(1, "state"), (2, "beacon"), (3, "poll"), (1, "beacon"), (4, "beacon"), (5, "state")]
+    items = [SimpleNamespace(robot_id=r, kind=k) for r, k in kinds]
+    first, rest = _beacons_first(items)
+    assert [(i.robot_id, i.kind) for i in first] == [(2, "beacon"), (4, "beacon")]
+    # robot 1's beacon stays behind its own state report, in the batch's order
+    assert [(i.robot_id, i.kind) for i in rest] == [(1, "state"), (3, "poll"), (1, "beacon"),
+                                                    (5, "state")]  # fmt: skip

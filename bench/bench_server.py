@@ -24,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import defaultdict
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
@@ -85,7 +86,7 @@ def load_process(port: int, pid: int, setup_file: str, phase: str, args) -> dict
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def run_level(backend: str, robots: int, args) -> tuple[dict, dict | None]:
+def run_level(backend: str, robots: int, args, saturate: bool) -> tuple[dict, dict | None]:
     """One fleet size on one backend: fresh database, fresh server, fleet phase (+ saturation)."""
     with database(backend) as url, tempfile.NamedTemporaryFile("w", suffix=".json") as setup_file:
         json.dump(populate(url, robots), setup_file)
@@ -95,7 +96,7 @@ def run_level(backend: str, robots: int, args) -> tuple[dict, dict | None]:
             fleet = load_process(port, pid, setup_file.name, "fleet", args)
             fleet["samples"]["(machine stall)"] = probe.stop()
             saturation = None
-            if robots == max(args.robots):
+            if saturate:
                 saturation = load_process(port, pid, setup_file.name, "saturation", args)
     return fleet, saturation
 
@@ -121,6 +122,9 @@ def parse_args() -> argparse.Namespace:
         help="seconds between beacons of a robot on a leg (default 3)")  # fmt: skip
     add("--saturation-duration", type=float, default=8.0, help="seconds per saturation run")
     add("--workers", type=int, default=32, help="clients in the saturation run (default 32)")
+    add("--repeat", type=int, default=1,
+        help="runs of each level, pooled for the percentiles (default 1); each run's own "
+        "beacon p99 is printed beside the pooled one")  # fmt: skip
     add("--seed", type=int, default=7)
     for hidden in ("--db", "--setup", "--phase"):
         add(hidden, help=argparse.SUPPRESS)
@@ -140,15 +144,20 @@ def main() -> None:
         args.robots, args.duration, args.warmup, args.saturation_duration = [10, 100], 8.0, 3.0, 4.0
     # stopped by a signal, the run still stops its server and drops its database
     signal.signal(signal.SIGTERM, lambda *_: sys.exit("bench_server: stopped"))
-    rows, saturations = [], {}
-    for backend in args.backends.split(","):
-        for robots in args.robots:
-            print(f"running {backend} with {robots} robots ...", flush=True)
-            fleet, saturation = run_level(backend, robots, args)
-            rows.append((backend, robots, fleet))
-            if saturation is not None:
-                saturations[backend] = saturation
-    report(rows, saturations)
+    runs, saturations = defaultdict(list), {}
+    # repeated runs go round the backends in turn, so that a slow spell of the machine falls
+    # on both alike; the saturation runs once per backend, in the first round
+    for round_ in range(args.repeat):
+        for backend in args.backends.split(","):
+            for robots in args.robots:
+                label = f" (run {round_ + 1} of {args.repeat})" if args.repeat > 1 else ""
+                print(f"running {backend} with {robots} robots{label} ...", flush=True)
+                saturate = round_ == 0 and robots == max(args.robots)
+                fleet, saturation = run_level(backend, robots, args, saturate)
+                runs[backend, robots].append(fleet)
+                if saturation is not None:
+                    saturations[backend] = saturation
+    report([(backend, robots, fleets) for (backend, robots), fleets in runs.items()], saturations)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import statistics
+from collections import defaultdict
 
 CALLS = ("state", "beacon", "request_trip", "events", "submit", "(bare)")
 BEACON_P99_MS, STATE_SHARE = 20.0, 0.50  # the issue's targets
@@ -64,8 +65,27 @@ def _assignment(fleet: dict, waits: list[float]) -> str:
     return line
 
 
-def report(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) -> None:
-    """Prints the table of figures, then the saturation lines and the targets."""
+def pooled(fleets: list[dict]) -> dict:
+    """The runs of one level as one: their samples pooled, their times and errors summed,
+    their CPU shares averaged."""
+    if len(fleets) == 1:
+        return fleets[0]
+    merged: dict = {"elapsed_s": sum(f["elapsed_s"] for f in fleets)}
+    for key in ("samples", "app", "errors"):
+        merged[key] = defaultdict(list if key != "errors" else int)
+        for fleet in fleets:
+            for kind, values in fleet[key].items():
+                merged[key][kind] += values
+    merged["submit_to_assigned"] = [w for f in fleets for w in f["submit_to_assigned"]]
+    keys = fleets[0]["cpu"]
+    merged["cpu"] = {k: statistics.mean(f["cpu"][k] for f in fleets) for k in keys}
+    return merged
+
+
+def report(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict]) -> None:
+    """Prints the table of figures (each level's runs pooled), then the saturation lines and
+    the targets."""
+    rows = [(backend, robots, pooled(fleets)) for backend, robots, fleets in runs]
     print()
     print("latencies: client = as the robot sees it; app = inside the app (from x-app-ms)")
     print(
@@ -83,17 +103,23 @@ def report(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) -> N
             f" (load process {sat['bare_cpu']['load']:.2f} / {sat['state_cpu']['load']:.2f} "
             f"cores, server {sat['bare_cpu']['server']:.2f} / {sat['state_cpu']['server']:.2f})"
         )
-    _targets(rows, saturations)
+    _targets(runs, saturations)
 
 
-def _targets(rows: list[tuple[str, int, dict]], saturations: dict[str, dict]) -> None:
+def _targets(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict]) -> None:
     """One line per target and backend: met or missed, with the figure."""
     print()
-    for backend, robots, fleet in rows:
+    for backend, robots, fleets in runs:
+        fleet = pooled(fleets)
         beacons = fleet["samples"].get("beacon", [])
         if robots == 500 and beacons:
             p99 = percentile(beacons, 99) * 1000
             verdict = "met" if p99 <= BEACON_P99_MS else "MISSED"
+            if len(fleets) > 1:
+                each = ", ".join(
+                    f"{percentile(f['samples']['beacon'], 99) * 1000:.1f}" for f in fleets
+                )
+                verdict += f"; {len(beacons)} beacons in {len(fleets)} runs, each run's p99: {each}"
             bare = fleet["samples"].get("(bare)", [])
             stall = fleet["samples"].get("(machine stall)", [])
             noise = f"bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms" if bare else ""

@@ -21,12 +21,12 @@ from types import SimpleNamespace
 from typing import Any
 
 from sqlalchemy.engine import Connection, make_url
-from sqlalchemy.exc import OperationalError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine, create_async_engine
 from sqlalchemy.orm import Session
 
 from server.protocol import BeaconAnswer, BeaconReport
 from server.schemas import robot_read
+from server.services.errors import DomainError
 from server.services.lean_beacon import lean_beacon
 
 CONNECTIONS = 3  # beacons at once; at 500 robots some 20 a second arrive, each ~1 ms long
@@ -53,10 +53,12 @@ class AsyncBeacons:
             isolation_level="AUTOCOMMIT",
             connect_args={"application_name": APPLICATION_NAME},  # in pg_stat_activity
         )
-        self._idle: asyncio.Queue[AsyncConnection | None] = asyncio.Queue()
+        # last in, first out: the connection just used goes again, and the others (None until
+        # first needed) are opened only when beacons overlap
+        self._idle: asyncio.LifoQueue[AsyncConnection | None] = asyncio.LifoQueue()
         self._connections = connections
         for _ in range(connections):
-            self._idle.put_nowait(None)  # opened when first needed
+            self._idle.put_nowait(None)
         # what each robot's last lean beacon left (a beacon then needs no read)
         self._known: dict[int, dict] = {}
 
@@ -67,9 +69,19 @@ class AsyncBeacons:
         (an unknown beacon) or the database's error is raised."""
         connection, kept = await self._idle.get(), None
         try:
-            kept, found = await self._run(connection, robot_id, token, report, now)
+            connection = connection or await self.engine.connect()
+            found = await connection.run_sync(self._lean, robot_id, token, report, now)
+            kept = connection
+        except DomainError:  # the report's fault (an unknown beacon): the connection is fine
+            kept = connection
+            raise
+        except BaseException:
+            # broken, or stopped mid-statement: the next beacon opens a new one (the robot lane
+            # sends this one to the routes, whose beacon tries again)
+            await _discard(connection, broken=True)
+            raise
         finally:
-            self._idle.put_nowait(kept)  # None if it failed: the next beacon opens a new one
+            self._idle.put_nowait(kept)
         if found is None:
             return None
         answer, robot = found
@@ -77,25 +89,6 @@ class AsyncBeacons:
             payload = robot_read(SimpleNamespace(**robot)).model_dump(mode="json")
             self._app.state.bus.publish([("robot", payload)])
         return answer
-
-    async def _run(
-        self, connection: AsyncConnection | None, *args: Any
-    ) -> tuple[AsyncConnection | None, Any]:
-        """(the connection to keep, the lean beacon's outcome) on `connection`, opened if None.
-        A kept connection that fails is replaced and the beacon tried once more on a new one:
-        after a database restart, every connection kept from before is dead."""
-        kept = connection is not None
-        try:
-            connection = connection or await self.engine.connect()
-            return connection, await connection.run_sync(self._lean, *args)
-        except OperationalError:
-            await _discard(connection)
-            if not kept:
-                raise
-        except BaseException:
-            await _discard(connection)  # it may be mid-statement
-            raise
-        return await self._run(None, *args)
 
     def _lean(
         self, connection: Connection, robot_id: int, token: str, report: BeaconReport, now: datetime
@@ -120,7 +113,11 @@ class AsyncBeacons:
         await self.engine.dispose()
 
 
-async def _discard(connection: AsyncConnection | None) -> None:
+async def _discard(connection: AsyncConnection | None, *, broken: bool = False) -> None:
+    """Closes a connection; a broken one is also dropped from the engine's pool (closed at
+    the database too), so that no later beacon gets it back."""
     if connection is not None:
         with contextlib.suppress(Exception):
+            if broken:
+                await connection.invalidate()
             await connection.close()

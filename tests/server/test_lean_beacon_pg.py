@@ -186,9 +186,37 @@ async def test_a_beacon_on_a_lost_connection_is_answered_on_a_new_one(hermes):
     robot, _delivery = await _robot_at_i2(hermes)
     assert _kill_beacon_connections(hermes) >= 1
     logged = _beacons_logged(hermes)
-    for _ in range(3):  # every connection it holds is dead: each is replaced in turn
-        answer = await hermes.beacon(robot, "B5")
-        assert answer["instruction"] == "dock"
-    assert _beacons_logged(hermes) == logged + 3  # each report logged once, none lost
+    answer = await hermes.beacon(robot, "B5")  # its connection is dead: it takes a new one
+    assert answer["instruction"] == "dock"
+    assert _beacons_logged(hermes) == logged + 1  # the report logged once
     with hermes.db() as session:
         assert session.get(Robot, robot.id).last_beacon == "B5"
+
+
+def _beacon_backends(hermes) -> set[int]:
+    """The server processes behind the beacons' connections."""
+    from sqlalchemy import text
+
+    from server.beacons_pg import APPLICATION_NAME
+
+    with hermes.db() as session:
+        return set(
+            session.scalars(
+                text(
+                    "SELECT pid FROM pg_stat_activity "
+                    "WHERE application_name = :name AND datname = current_database()"
+                ),
+                {"name": APPLICATION_NAME},
+            )
+        )
+
+
+async def test_an_unknown_beacon_is_refused_and_its_connection_kept(hermes):
+    robot, _delivery = await _robot_at_i2(hermes)
+    before = _beacon_backends(hermes)
+    response = await hermes.client.post(
+        robot.path("beacon"), json={"beacon": "NOWHERE"}, headers=robot.headers
+    )
+    assert response.status_code == 422 and response.json()["error"]["code"] == "unknown_beacon"
+    assert (await hermes.beacon(robot, "B5"))["instruction"] == "dock"
+    assert _beacon_backends(hermes) == before  # the robot's mistake cost no connection

@@ -161,3 +161,54 @@ def test_a_batch_s_beacons_go_first_unless_their_robot_reported_before_them():
     # robot 1's beacon stays behind its own state report, in the batch's order
     assert [(i.robot_id, i.kind) for i in rest] == [(1, "state"), (3, "poll"), (1, "beacon"),
                                                     (5, "state")]  # fmt: skip
+
+
+_REFUSE = {  # a database fault: any change to one robot's row is refused
+    "postgresql": [
+        "CREATE FUNCTION refuse_change() RETURNS trigger LANGUAGE plpgsql AS "
+        "$$ BEGIN RAISE EXCEPTION 'refused'; END $$",
+        "CREATE TRIGGER refuse BEFORE UPDATE ON robots FOR EACH ROW "
+        "WHEN (OLD.id = {id}) EXECUTE FUNCTION refuse_change()",
+    ],
+    "sqlite": [
+        "CREATE TRIGGER refuse BEFORE UPDATE ON robots FOR EACH ROW "
+        "WHEN OLD.id = {id} BEGIN SELECT RAISE(ABORT, 'refused'); END"
+    ],
+}
+
+
+async def test_a_batch_failing_part_way_answers_each_request_with_what_stands(hermes):
+    """PostgreSQL's batch statements stand alone (autocommit): a state stored before the failing
+    statement stays stored and its request hears so. SQLite's batch is one transaction: nothing
+    of it stands, and every request hears the error."""
+    import asyncio
+
+    from sqlalchemy import text
+    from sqlalchemy.exc import DBAPIError
+
+    from server.heartbeats import _Pending
+    from server.protocol import StateReport
+
+    kept, refused = hermes.add_robot("r1"), hermes.add_robot("r2")
+    await hermes.heartbeat(kept)
+    await hermes.heartbeat(refused)  # both online and idle, with nothing queued
+    dialect = hermes.app.state.engine.dialect.name
+    with hermes.db() as session:
+        for statement in _REFUSE[dialect]:
+            session.execute(text(statement.format(id=refused.id)))
+        session.commit()
+    hermes.clock.advance(1.0)
+    now, loop = hermes.clock(), asyncio.get_running_loop()
+    report = StateReport(layer="intersection", battery=0.3, docked=False, last_beacon="B1")
+    batch = [  # the state is stored first, then the idle poll's statement touches r2: refused
+        _Pending("state", kept.id, kept.token, report, now, loop.create_future()),
+        _Pending("poll", refused.id, refused.token, None, now, loop.create_future()),
+    ]
+    await asyncio.to_thread(hermes.app.state.heartbeats._write, batch)  # its thread is idle
+    state, poll = await asyncio.gather(*(item.future for item in batch), return_exceptions=True)
+    assert isinstance(poll, DBAPIError) and "refused" in str(poll)
+    stored = _robot_row(hermes, kept.id)
+    if dialect == "postgresql":
+        assert state is True and (stored.battery, stored.last_seen_at) == (0.3, now)
+    else:
+        assert isinstance(state, DBAPIError) and stored.battery == 0.9

@@ -10,6 +10,19 @@ from server.models import Delivery, Robot
 from server.schemas import delivery_read, robot_read
 from server.services import events
 
+REASON_SET_BY = ("queued", "failed", "cancelled")  # statuses whose reason replaces the last
+
+
+def status_change(status: str, reason: str | None, now: datetime) -> dict[str, object]:
+    """The delivery's columns a move to `status` sets: the status, the time, and the reason if
+    one is given or the status sets it (a move to one of those without a reason clears an
+    earlier one). The one rule for ORM deliveries (`set_delivery_status`) and for the plain
+    rows of trip changes."""
+    fields: dict[str, object] = {"status": status, "updated_at": now}
+    if reason is not None or status in REASON_SET_BY:
+        fields["reason"] = reason
+    return fields
+
 
 def set_delivery_status(
     session: Session,
@@ -23,10 +36,8 @@ def set_delivery_status(
     """Moves a delivery to a new status, recording the step with its time and reason."""
     from server.models import DeliveryStep
 
-    delivery.status = status
-    delivery.updated_at = now
-    if reason is not None or status in ("queued", "failed", "cancelled"):
-        delivery.reason = reason
+    for column, value in status_change(status, reason, now).items():
+        setattr(delivery, column, value)
     delivery.steps.append(DeliveryStep(status=status, at=now, reason=reason))
     events.log(
         session,

@@ -23,6 +23,7 @@ from sqlalchemy.engine import Connection
 from server.models import Delivery, DeliveryStep, Event, Leg, Robot, Trip
 from server.schemas import delivery_read, robot_read, trip_read
 from server.services.maps import MapView
+from server.services.status import status_change
 from server.settings import Settings
 
 Publish = Callable[[str, dict[str, Any]], None]  # a stream message queued for after commit
@@ -175,9 +176,7 @@ class TripChange:
     def delivery_status(self, status: str, reason: str | None = None, source="server") -> None:
         """As `status.set_delivery_status`: the status, its step, its log entry, its message."""
         delivery = self.delivery
-        delivery.update(status=status, updated_at=self.now)
-        if reason is not None or status in ("queued", "failed", "cancelled"):
-            delivery["reason"] = reason
+        delivery.update(status_change(status, reason, self.now))
         step = {"status": status, "at": self.now, "reason": reason}
         if self._steps is None:
             self._steps = _steps(self.connection, delivery["id"])

@@ -131,3 +131,19 @@ async def test_the_robot_returns_home_when_configured(hermes):
     await hermes.robot_call(robot, "events", {"type": "docked"})
     me = (await hermes.client.get(f"/api/v1/robots/{robot.id}", headers=hermes.staff)).json()
     assert me["state"] == "idle" and me["last_beacon"] == "B3"
+
+
+def test_a_status_sets_the_reason_given_and_some_statuses_clear_an_old_one():
+    from datetime import UTC, datetime
+
+    from server.services.status import status_change
+
+    now = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
+    assert status_change("queued", "robot offline", now) == {
+        "status": "queued",
+        "updated_at": now,
+        "reason": "robot offline",
+    }
+    assert status_change("assigned", None, now) == {"status": "assigned", "updated_at": now}
+    for clearing in ("queued", "failed", "cancelled"):  # a move there without a reason
+        assert status_change(clearing, None, now)["reason"] is None

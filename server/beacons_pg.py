@@ -31,6 +31,7 @@ from server.services.lean_beacon import lean_beacon
 
 CONNECTIONS = 3  # beacons at once; at 500 robots some 20 a second arrive, each ~1 ms long
 APPLICATION_NAME = "hermes-beacons"
+CLOSE_TIMEOUT_S = 10.0  # as long as the writer thread's join at shutdown
 VIEW_STALE_S = 5.0  # the map's revision check is left to the heartbeats (see MapCache.view)
 
 
@@ -59,6 +60,7 @@ class AsyncBeacons:
         self._connections = connections
         for _ in range(connections):
             self._idle.put_nowait(None)
+        self._closed = False
         # what each robot's last lean beacon left (a beacon then needs no read)
         self._known: dict[int, dict] = {}
 
@@ -106,10 +108,16 @@ class AsyncBeacons:
             known=self._known,
         )
 
-    async def close(self) -> None:
-        """Closes the connections (a beacon still running finishes first)."""
-        for _ in range(self._connections):
-            await _discard(await self._idle.get())
+    async def close(self, timeout_s: float = CLOSE_TIMEOUT_S) -> None:
+        """Closes the connections: a beacon still running may finish first, for `timeout_s`
+        at most (a database that stopped answering must not hold the server's shutdown)."""
+        if self._closed:
+            return
+        self._closed = True
+        with contextlib.suppress(TimeoutError):
+            async with asyncio.timeout(timeout_s):
+                for _ in range(self._connections):
+                    await _discard(await self._idle.get())
         await self.engine.dispose()
 
 

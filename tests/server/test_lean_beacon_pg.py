@@ -220,3 +220,12 @@ async def test_an_unknown_beacon_is_refused_and_its_connection_kept(hermes):
     assert response.status_code == 422 and response.json()["error"]["code"] == "unknown_beacon"
     assert (await hermes.beacon(robot, "B5"))["instruction"] == "dock"
     assert _beacon_backends(hermes) == before  # the robot's mistake cost no connection
+
+
+async def test_closing_does_not_wait_past_its_timeout_for_a_beacon_still_running(hermes):
+    import asyncio
+
+    beacons = hermes.app.state.beacons
+    await beacons._idle.get()  # held, as by a beacon whose database stopped answering
+    # it returns after its own 0.05 s (the 5 s bound only turns a hang into a failure)
+    await asyncio.wait_for(beacons.close(timeout_s=0.05), timeout=5)

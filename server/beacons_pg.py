@@ -17,15 +17,14 @@ from __future__ import annotations
 import asyncio
 import contextlib
 from datetime import datetime
-from types import SimpleNamespace
 from typing import Any
 
-from sqlalchemy.engine import Connection, make_url
+from sqlalchemy.engine import URL, Connection, make_url
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine, create_async_engine
 from sqlalchemy.orm import Session
 
 from server.protocol import BeaconAnswer, BeaconReport
-from server.schemas import robot_read
+from server.schemas import robot_row_message
 from server.services.errors import DomainError
 from server.services.lean_beacon import lean_beacon
 
@@ -35,9 +34,9 @@ CLOSE_TIMEOUT_S = 10.0  # as long as the writer thread's join at shutdown
 VIEW_STALE_S = 5.0  # the map's revision check is left to the heartbeats (see MapCache.view)
 
 
-def async_url(url: str) -> str:
+def async_url(url: str) -> URL:
     """The database URL with psycopg as its driver (which has an async interface)."""
-    return make_url(url).set(drivername="postgresql+psycopg").render_as_string(hide_password=False)
+    return make_url(url).set(drivername="postgresql+psycopg")
 
 
 class AsyncBeacons:
@@ -88,8 +87,7 @@ class AsyncBeacons:
             return None
         answer, robot = found
         if self._app.state.bus.has_audience:
-            payload = robot_read(SimpleNamespace(**robot)).model_dump(mode="json")
-            self._app.state.bus.publish([("robot", payload)])
+            self._app.state.bus.publish([("robot", robot_row_message(robot))])
         return answer
 
     def _lean(

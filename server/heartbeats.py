@@ -12,11 +12,10 @@ import queue
 import threading
 from dataclasses import dataclass
 from datetime import datetime
-from types import SimpleNamespace
 from typing import Any
 
 from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
-from server.schemas import robot_read
+from server.schemas import robot_row_message
 from server.services import events
 from server.services.errors import DomainError
 from server.services.heartbeat import idle_polls, store_states
@@ -193,8 +192,7 @@ class HeartbeatWriter:
         """Queues the stream message of a stored robot row if anyone follows the stream (the
         row is then whole); whether there was a row."""
         if row is not None and audience:
-            payload = robot_read(SimpleNamespace(**row)).model_dump(mode="json")
-            events.publish(session, "robot", payload)
+            events.publish(session, "robot", robot_row_message(row))
         return row is not None
 
 

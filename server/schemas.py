@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from datetime import datetime
-from typing import Literal
+from types import SimpleNamespace
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -175,6 +177,11 @@ class Principal(BaseModel):
     id: int
     name: str
     is_admin: bool
+
+
+def robot_row_message(row: Mapping[str, Any]) -> dict[str, Any]:
+    """The stream message of a robot stored by plain statements (a row of the robots table)."""
+    return robot_read(SimpleNamespace(**row)).model_dump(mode="json")
 
 
 def robot_read(robot: Robot) -> RobotRead:

@@ -21,7 +21,7 @@ from sqlalchemy import bindparam, insert, select, update
 from sqlalchemy.engine import Connection
 
 from server.models import Delivery, DeliveryStep, Event, Leg, Robot, Trip
-from server.schemas import delivery_read, robot_read, trip_read
+from server.schemas import delivery_read, robot_row_message, trip_read
 from server.services.maps import MapView
 from server.services.status import status_change
 from server.settings import Settings
@@ -208,7 +208,7 @@ class TripChange:
         self.publish("trip", trip_read(self.trip).model_dump(mode="json"))
 
     def publish_robot(self) -> None:
-        self.publish("robot", robot_read(SimpleNamespace(**self.robot)).model_dump(mode="json"))
+        self.publish("robot", robot_row_message(self.robot))
 
     def store(self) -> None:
         """Writes the legs, the trip, the robot, the delivery, its new steps and the log."""

@@ -30,6 +30,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+import machine_floor  # noqa: E402
 from server_app import database, populate, serve  # noqa: E402
 from server_http import StallProbe  # noqa: E402
 from server_load import load_main  # noqa: E402
@@ -125,6 +126,10 @@ def parse_args() -> argparse.Namespace:
     add("--repeat", type=int, default=1,
         help="runs of each level, pooled for the percentiles (default 1); each run's own "
         "beacon p99 is printed beside the pooled one")  # fmt: skip
+    add("--floor-duration", type=float, default=30.0,
+        help="seconds of the machine floor (bench/machine_floor.py: a raw ASGI app that does "
+        "nothing, under uvicorn) measured before each round of levels (default 30; 0 skips)",
+    )  # fmt: skip
     add("--seed", type=int, default=7)
     for hidden in ("--db", "--setup", "--phase"):
         add(hidden, help=argparse.SUPPRESS)
@@ -144,10 +149,13 @@ def main() -> None:
         args.robots, args.duration, args.warmup, args.saturation_duration = [10, 100], 8.0, 3.0, 4.0
     # stopped by a signal, the run still stops its server and drops its database
     signal.signal(signal.SIGTERM, lambda *_: sys.exit("bench_server: stopped"))
-    runs, saturations = defaultdict(list), {}
+    runs, saturations, floors = defaultdict(list), {}, []
     # repeated runs go round the backends in turn, so that a slow spell of the machine falls
     # on both alike; the saturation runs once per backend, in the first round
     for round_ in range(args.repeat):
+        if args.floor_duration > 0:
+            print(f"measuring the machine floor ({args.floor_duration:g} s) ...", flush=True)
+            floors.append(machine_floor.measure(args.floor_duration, args.seed + round_))
         for backend in args.backends.split(","):
             for robots in args.robots:
                 label = f" (run {round_ + 1} of {args.repeat})" if args.repeat > 1 else ""
@@ -157,7 +165,8 @@ def main() -> None:
                 runs[backend, robots].append(fleet)
                 if saturation is not None:
                     saturations[backend] = saturation
-    report([(backend, robots, fleets) for (backend, robots), fleets in runs.items()], saturations)
+    levels = [(backend, robots, fleets) for (backend, robots), fleets in runs.items()]
+    report(levels, saturations, floors)
 
 
 if __name__ == "__main__":

@@ -82,9 +82,13 @@ def pooled(fleets: list[dict]) -> dict:
     return merged
 
 
-def report(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict]) -> None:
-    """Prints the table of figures (each level's runs pooled), then the saturation lines and
-    the targets."""
+def report(
+    runs: list[tuple[str, int, list[dict]]],
+    saturations: dict[str, dict],
+    floors: list[list[float]] = (),
+) -> None:
+    """Prints the table of figures (each level's runs pooled), the machine floor of each round,
+    then the saturation lines and the targets."""
     rows = [(backend, robots, pooled(fleets)) for backend, robots, fleets in runs]
     print()
     print("latencies: client = as the robot sees it; app = inside the app (from x-app-ms)")
@@ -96,6 +100,9 @@ def report(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict]
         _call_rows(backend, robots, fleet)
         _fleet_notes(backend, robots, fleet)
     print()
+    for round_, floor in enumerate(floors, 1):
+        line = window_summary(floor)
+        print(f"machine floor, round {round_}: a raw ASGI app under uvicorn, {line}")
     for backend, sat in saturations.items():
         print(
             f"{backend:9} saturation: bare endpoint {sat['bare']:.0f} req/s, "
@@ -103,10 +110,19 @@ def report(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict]
             f" (load process {sat['bare_cpu']['load']:.2f} / {sat['state_cpu']['load']:.2f} "
             f"cores, server {sat['bare_cpu']['server']:.2f} / {sat['state_cpu']['server']:.2f})"
         )
-    _targets(runs, saturations)
+    _targets(runs, saturations, floors)
 
 
-def _targets(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict]) -> None:
+def window_summary(latencies: list[float]) -> str:
+    """`p50 ... ms, p99 ... ms, max ... ms (n=...)` of one window of latencies (in seconds)."""
+    p50, p99 = (percentile(latencies, q) * 1000 for q in (50, 99))
+    worst = max(latencies) * 1000
+    return f"p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {worst:.1f} ms (n={len(latencies)})"
+
+
+def _targets(
+    runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict], floors
+) -> None:
     """One line per target and backend: met or missed, with the figure."""
     print()
     for backend, robots, fleets in runs:
@@ -125,6 +141,9 @@ def _targets(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dic
             noise = f"bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms" if bare else ""
             if stall:
                 noise += f"; an idle thread woke late by p99 {_ms(stall, 99).strip()} ms"
+            if floors:
+                each = ", ".join(f"{percentile(f, 99) * 1000:.1f}" for f in floors)
+                noise += f"; machine floor p99 {each} ms"
             noise = f" ({noise.lstrip('; ')})" if noise else ""
             print(
                 f"target {backend:9} beacon p99 at 500 robots <= 20 ms: {p99:.1f} ms, "

@@ -18,6 +18,7 @@ from server import errors
 from server.beacons_pg import AsyncBeacons
 from server.db import make_engine, make_session_factory
 from server.heartbeats import HeartbeatWriter
+from server.heartbeats_sqlite import LoopWriter
 from server.robot_lane import RobotLane
 from server.routes import deliveries, maps, robots, session, stream
 from server.services import fleet
@@ -26,6 +27,7 @@ from server.services.events import take_outbox
 from server.services.maps import MapCache
 from server.settings import Settings, get_settings
 from server.stream import EventBus
+from server.write_gate import WriteGate, guard_pool
 
 log = logging.getLogger("hermes.server")
 Clock = Callable[[], datetime]
@@ -92,7 +94,7 @@ async def _shut_down(app: FastAPI, sweep: asyncio.Task | None, fanout) -> None:
         sweep.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await sweep
-    app.state.heartbeats.close()
+    await app.state.heartbeats.close()
     if app.state.beacons is not app.state.heartbeats:
         await app.state.beacons.close()
     if fanout is not None:
@@ -135,12 +137,19 @@ def _start_fanout(settings: Settings, bus: EventBus, *, postgres: bool):
 def _start_writers(app: FastAPI, *, sqlite: bool) -> None:
     """The lean path's writers: the group-commit writer of heartbeats and idle polls; beacons.
 
-    On PostgreSQL, beacons (which wait for an instruction) run on the event loop over async
-    psycopg (`AsyncBeacons`), and never queue behind a batch of heartbeats or cross a thread.
-    SQLite has one connection: a second writer would only wait for it (and lose the race to
-    the first), so the one writer takes beacons too there."""
-    app.state.heartbeats = HeartbeatWriter(app, asyncio.get_running_loop())
-    app.state.beacons = app.state.heartbeats if sqlite else AsyncBeacons(app)
+    On PostgreSQL, heartbeats go to a writer thread, and beacons (which wait for an
+    instruction) run on the event loop over async psycopg (`AsyncBeacons`), never queued
+    behind a batch of heartbeats nor crossing a thread. SQLite has one writer at a time: one
+    writer on the event loop takes all three, and the full path's threads share the database
+    with it through a gate on the pool (`server/write_gate.py`), where the loop goes first."""
+    loop = asyncio.get_running_loop()
+    if sqlite:
+        gate = WriteGate(loop)
+        guard_pool(app.state.engine, gate)
+        app.state.heartbeats = app.state.beacons = LoopWriter(app, gate)
+        return
+    app.state.heartbeats = HeartbeatWriter(app, loop)
+    app.state.beacons = AsyncBeacons(app)
 
 
 def _session_factory(engine, bus: EventBus):

@@ -142,7 +142,7 @@ async def test_idle_polls_in_a_batch_answer_only_idle_online_robots(hermes):
 def test_a_batch_is_cut_where_a_robot_reports_twice():
     from types import SimpleNamespace
 
-    from server.heartbeats import _segments
+    from server.heartbeat_batch import _segments
 
     items = [SimpleNamespace(robot_id=r) for r in (1, 2, 1, 3, 3, 2)]
     segments = [[item.robot_id for item in s] for s in _segments(items)]
@@ -152,11 +152,11 @@ def test_a_batch_is_cut_where_a_robot_reports_twice():
 def test_a_batch_s_beacons_go_first_unless_their_robot_reported_before_them():
     from types import SimpleNamespace
 
-    from server.heartbeats import _beacons_first
+    from server.heartbeat_batch import beacons_first
 
     kinds = [(1, "state"), (2, "beacon"), (3, "poll"), (1, "beacon"), (4, "beacon"), (5, "state")]
     items = [SimpleNamespace(robot_id=r, kind=k) for r, k in kinds]
-    first, rest = _beacons_first(items)
+    first, rest = beacons_first(items)
     assert [(i.robot_id, i.kind) for i in first] == [(2, "beacon"), (4, "beacon")]
     # robot 1's beacon stays behind its own state report, in the batch's order
     assert [(i.robot_id, i.kind) for i in rest] == [(1, "state"), (3, "poll"), (1, "beacon"),
@@ -186,7 +186,7 @@ async def test_a_batch_failing_part_way_answers_each_request_with_what_stands(he
     from sqlalchemy import text
     from sqlalchemy.exc import DBAPIError
 
-    from server.heartbeats import _Pending
+    from server.heartbeat_batch import Pending
     from server.protocol import StateReport
 
     kept, refused = hermes.add_robot("r1"), hermes.add_robot("r2")
@@ -201,10 +201,14 @@ async def test_a_batch_failing_part_way_answers_each_request_with_what_stands(he
     now, loop = hermes.clock(), asyncio.get_running_loop()
     report = StateReport(layer="intersection", battery=0.3, docked=False, last_beacon="B1")
     batch = [  # the state is stored first, then the idle poll's statement touches r2: refused
-        _Pending("state", kept.id, kept.token, report, now, loop.create_future()),
-        _Pending("poll", refused.id, refused.token, None, now, loop.create_future()),
+        Pending("state", kept.id, kept.token, report, now, loop.create_future()),
+        Pending("poll", refused.id, refused.token, None, now, loop.create_future()),
     ]
-    await asyncio.to_thread(hermes.app.state.heartbeats._write, batch)  # its thread is idle
+    writer = hermes.app.state.heartbeats
+    if dialect == "postgresql":
+        await asyncio.to_thread(writer._write, batch)  # its thread is idle
+    else:
+        await writer.write_now(batch)
     state, poll = await asyncio.gather(*(item.future for item in batch), return_exceptions=True)
     assert isinstance(poll, DBAPIError) and "refused" in str(poll)
     stored = _robot_row(hermes, kept.id)

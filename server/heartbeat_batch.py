@@ -6,6 +6,8 @@ on the event loop (`server/heartbeats_sqlite.py`)."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
@@ -31,6 +33,27 @@ class Pending:
     report: Any
     now: datetime
     future: asyncio.Future
+
+
+class OwnConnection:
+    """A writer's own connection: opened when first needed, and again after a failure."""
+
+    def __init__(self, app: Any, connect: Callable[[], Any]) -> None:
+        self._app, self._connect, self._connection = app, connect, None
+
+    def session(self) -> Any:
+        """A session for one batch, on the connection."""
+        if self._connection is None or self._connection.invalidated:
+            self.drop()
+            self._connection = self._connect()
+        return self._app.state.session_factory(bind=self._connection)
+
+    def drop(self) -> None:
+        """Closes the connection (quietly: it may be broken); the next session opens another."""
+        if self._connection is not None:
+            with contextlib.suppress(Exception):
+                self._connection.close()
+            self._connection = None
 
 
 def write_batch(app: Any, session: Any, batch: list[Pending], outcomes: dict[int, Any]) -> None:

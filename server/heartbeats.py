@@ -8,13 +8,13 @@ instruction never waits behind a batch. SQLite's writer runs on the event loop i
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import queue
 import threading
 from datetime import datetime
 from typing import Any
 
-from server.heartbeat_batch import MAX_BATCH, Pending, beacons_first, settle_all, write_batch
+from server import heartbeat_batch as batches
+from server.heartbeat_batch import Pending
 from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
 
 
@@ -28,7 +28,12 @@ class HeartbeatWriter:
         name: str = "hermes-heartbeats",
     ) -> None:
         self._app, self._loop = app, loop
-        self._connection: Any = None  # its own (no pool checkout and ping per batch)
+        # its own connection (no pool checkout and ping per batch), in autocommit: each
+        # statement is its own transaction, with no BEGIN and COMMIT round trips (the lean
+        # statements on PostgreSQL are written to stand alone)
+        self._connection = batches.OwnConnection(
+            app, lambda: app.state.engine.connect().execution_options(isolation_level="AUTOCOMMIT")
+        )
         self._queue: queue.SimpleQueue[Pending | None] = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
@@ -63,34 +68,17 @@ class HeartbeatWriter:
 
     def _run(self) -> None:
         while (batch := self._take()) is not None:
-            for part in beacons_first(batch):
+            for part in batches.beacons_first(batch):
                 if part:
                     self._write(part)
-        self._drop_connection()
-
-    def _session(self) -> Any:
-        """A session for one batch, on the writer's own connection."""
-        if self._connection is None or self._connection.invalidated:
-            self._drop_connection()
-            # in autocommit: each statement is its own transaction, with no BEGIN and COMMIT
-            # round trips (the lean statements on PostgreSQL are written to stand alone)
-            self._connection = self._app.state.engine.connect().execution_options(
-                isolation_level="AUTOCOMMIT"
-            )
-        return self._app.state.session_factory(bind=self._connection)
-
-    def _drop_connection(self) -> None:
-        if self._connection is not None:
-            with contextlib.suppress(Exception):
-                self._connection.close()
-            self._connection = None
+        self._connection.drop()
 
     def _take(self) -> list[Pending] | None:
         first = self._queue.get()
         if first is None:
             return None
         batch = [first]
-        while len(batch) < MAX_BATCH:
+        while len(batch) < batches.MAX_BATCH:
             try:
                 item = self._queue.get_nowait()
             except queue.Empty:
@@ -105,12 +93,12 @@ class HeartbeatWriter:
         """The batch, each statement standing alone; each request gets its own outcome."""
         outcomes: dict[int, Any] = {}
         try:
-            with self._session() as session:
-                write_batch(self._app, session, batch, outcomes)
+            with self._connection.session() as session:
+                batches.write_batch(self._app, session, batch, outcomes)
                 session.commit()
         except Exception as exc:  # the database failed: the requests not yet stored hear it
             # (in autocommit, what a statement stored stands)
             outcomes = {id(item): outcomes.get(id(item), exc) for item in batch}
-            self._drop_connection()  # the next batch starts on a fresh one
+            self._connection.drop()  # the next batch starts on a fresh one
         settled = [(item.future, outcomes[id(item)]) for item in batch]
-        self._loop.call_soon_threadsafe(settle_all, settled)  # one wake-up of the loop
+        self._loop.call_soon_threadsafe(batches.settle_all, settled)  # one wake-up of the loop

@@ -18,7 +18,6 @@ the same file) sends the batch's requests to the full path, which waits for it o
 from __future__ import annotations
 
 import asyncio
-import contextlib
 from collections import deque
 from datetime import datetime
 from typing import Any
@@ -26,7 +25,14 @@ from typing import Any
 from sqlalchemy.exc import OperationalError
 
 from server.db import make_engine
-from server.heartbeat_batch import MAX_BATCH, Pending, beacons_first, settle_all, write_batch
+from server.heartbeat_batch import (
+    MAX_BATCH,
+    OwnConnection,
+    Pending,
+    beacons_first,
+    settle_all,
+    write_batch,
+)
 from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
 from server.write_gate import WriteGate
 
@@ -37,7 +43,7 @@ class LoopWriter:
     def __init__(self, app: Any, gate: WriteGate) -> None:
         self._app, self._gate = app, gate
         self._engine = make_engine(app.state.settings.database_url, busy_timeout_ms=0)
-        self._connection: Any = None
+        self._connection = OwnConnection(app, self._engine.connect)
         self._pending: deque[Pending] = deque()
         self._flushing: asyncio.Task | None = None
         self._closed = False
@@ -75,7 +81,7 @@ class LoopWriter:
         self._closed = True
         if self._flushing is not None:
             await self._flushing
-        self._drop_connection()
+        self._connection.drop()
         self._engine.dispose()
 
     async def _submit(
@@ -107,7 +113,7 @@ class LoopWriter:
         one transaction, nothing of a failed batch stands)."""
         outcomes: dict[int, Any] = {}
         try:
-            with self._session() as session:
+            with self._connection.session() as session:
                 write_batch(self._app, session, batch, outcomes)
                 session.commit()
         except Exception as exc:
@@ -115,17 +121,5 @@ class LoopWriter:
             # another process writes: the full path waits for it; else the requests hear it
             outcomes = dict.fromkeys(map(id, batch), None if elsewhere else exc)
             if not elsewhere:
-                self._drop_connection()  # the next batch starts on a fresh one
+                self._connection.drop()  # the next batch starts on a fresh one
         settle_all([(item.future, outcomes[id(item)]) for item in batch])
-
-    def _session(self) -> Any:
-        if self._connection is None or self._connection.invalidated:
-            self._drop_connection()
-            self._connection = self._engine.connect()
-        return self._app.state.session_factory(bind=self._connection)
-
-    def _drop_connection(self) -> None:
-        if self._connection is not None:
-            with contextlib.suppress(Exception):
-                self._connection.close()
-            self._connection = None

@@ -131,11 +131,18 @@ def _targets(
         if robots == 500 and beacons:
             p99 = percentile(beacons, 99) * 1000
             verdict = "met" if p99 <= BEACON_P99_MS else "MISSED"
+            in_app = percentile(fleet["app"]["beacon"], 99) * 1000
+            verdict += f" (in the app: {in_app:.1f} ms)"
             if len(fleets) > 1:
                 each = ", ".join(
-                    f"{percentile(f['samples']['beacon'], 99) * 1000:.1f}" for f in fleets
+                    f"{percentile(f['samples']['beacon'], 99) * 1000:.1f}"
+                    f"/{percentile(f['app']['beacon'], 99) * 1000:.1f}"
+                    for f in fleets
                 )
-                verdict += f"; {len(beacons)} beacons in {len(fleets)} runs, each run's p99: {each}"
+                verdict += (
+                    f"; {len(beacons)} beacons in {len(fleets)} runs, each run's p99 "
+                    f"(robot/app): {each}"
+                )
             bare = fleet["samples"].get("(bare)", [])
             stall = fleet["samples"].get("(machine stall)", [])
             noise = f"bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms" if bare else ""

@@ -9,8 +9,9 @@ same function the writers run: SQLAlchemy's `run_sync` runs it in a greenlet who
 calls await the async driver.
 
 A few connections of its own, in autocommit (the lean statements stand alone; see
-`lean_beacon_pg`), each running one beacon at a time. SQLite keeps the threaded writer: its
-driver has no async interface, and its one connection is shared with the full path."""
+`lean_beacon_pg`), each running one beacon at a time. SQLite's beacons go to its writer on the
+event loop (`server/heartbeats_sqlite.py`): its driver has no async interface, and its calls
+are local and short."""
 
 from __future__ import annotations
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from typing import Any
 
-from server.protocol import TripNone
+from server.protocol import StateReport, TripNone, TripStart
 from server.schemas import robot_row_message
 from server.services import events
 from server.services.errors import DomainError
@@ -33,6 +33,25 @@ class Pending:
     report: Any
     now: datetime
     future: asyncio.Future
+
+
+class LeanWriter:
+    """The calls both writers take: each queues a `Pending` through `_submit` and awaits it."""
+
+    async def poll(self, robot_id: int, token: str, now: datetime) -> TripStart | TripNone | None:
+        """A `request_trip` answered here: an idle robot while nothing is queued (`none`), a
+        robot on a trip whose request changes nothing (its leg, or `none` while it waits at a
+        dock); None for the full path."""
+        return await self._submit("poll", robot_id, token, None, now)
+
+    async def store(self, robot_id: int, token: str, report: StateReport, now: datetime) -> bool:
+        """A state report: True once committed here, False if it needs the full path."""
+        return bool(await self._submit("state", robot_id, token, report, now))
+
+    async def _submit(
+        self, kind: str, robot_id: int, token: str, report: Any, now: datetime
+    ) -> Any:
+        raise NotImplementedError
 
 
 class OwnConnection:

@@ -15,11 +15,11 @@ from typing import Any
 
 from server import heartbeat_batch as batches
 from server.heartbeat_batch import Pending
-from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
 
 
-class HeartbeatWriter:
-    """Stores heartbeats on the lean path in batches, on one thread that lives with the app."""
+class HeartbeatWriter(batches.LeanWriter):
+    """Stores heartbeats on the lean path in batches, on one thread that lives with the app
+    (state reports and idle polls: PostgreSQL's beacons go to `AsyncBeacons`)."""
 
     def __init__(
         self,
@@ -38,22 +38,6 @@ class HeartbeatWriter:
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
         self._thread.start()
 
-    async def poll(self, robot_id: int, token: str, now: datetime) -> TripStart | TripNone | None:
-        """A `request_trip` answered here: an idle robot while nothing is queued (`none`), a
-        robot on a trip whose request changes nothing (its leg, or `none` while it waits at a
-        dock); None for the full path."""
-        return await self._submit("poll", robot_id, token, None, now)
-
-    async def store(self, robot_id: int, token: str, report: StateReport, now: datetime) -> bool:
-        """A state report: True once committed here, False if it needs the full path."""
-        return await self._submit("state", robot_id, token, report, now)
-
-    async def beacon(
-        self, robot_id: int, token: str, report: BeaconReport, now: datetime
-    ) -> BeaconAnswer | None:
-        """A beacon report: the instruction once committed here, None for the full path."""
-        return await self._submit("beacon", robot_id, token, report, now)
-
     async def _submit(
         self, kind: str, robot_id: int, token: str, report: Any, now: datetime
     ) -> Any:
@@ -68,9 +52,7 @@ class HeartbeatWriter:
 
     def _run(self) -> None:
         while (batch := self._take()) is not None:
-            for part in batches.beacons_first(batch):
-                if part:
-                    self._write(part)
+            self._write(batch)
         self._connection.drop()
 
     def _take(self) -> list[Pending] | None:

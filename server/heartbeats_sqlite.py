@@ -27,17 +27,18 @@ from sqlalchemy.exc import OperationalError
 from server.db import make_engine
 from server.heartbeat_batch import (
     MAX_BATCH,
+    LeanWriter,
     OwnConnection,
     Pending,
     beacons_first,
     settle_all,
     write_batch,
 )
-from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
+from server.protocol import BeaconAnswer, BeaconReport
 from server.write_gate import WriteGate
 
 
-class LoopWriter:
+class LoopWriter(LeanWriter):
     """The lean path's writer on SQLite, on the event loop (see the module's docstring)."""
 
     def __init__(self, app: Any, gate: WriteGate) -> None:
@@ -47,14 +48,6 @@ class LoopWriter:
         self._pending: deque[Pending] = deque()
         self._flushing: asyncio.Task | None = None
         self._closed = False
-
-    async def poll(self, robot_id: int, token: str, now: datetime) -> TripStart | TripNone | None:
-        """A `request_trip` answered here (as `HeartbeatWriter.poll`); None for the full path."""
-        return await self._submit("poll", robot_id, token, None, now)
-
-    async def store(self, robot_id: int, token: str, report: StateReport, now: datetime) -> bool:
-        """A state report: True once committed here, False if it needs the full path."""
-        return bool(await self._submit("state", robot_id, token, report, now))
 
     async def beacon(
         self, robot_id: int, token: str, report: BeaconReport, now: datetime

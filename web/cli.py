@@ -6,7 +6,10 @@ import argparse
 
 
 def register(subparsers) -> None:
-    """Adds `hermes demo` to the console script."""
+    """Adds `hermes demo` and `hermes view` to the console script."""
+    from web.view3d import cli as view_cli
+
+    view_cli.register(subparsers)
     demo = subparsers.add_parser(
         "demo", help="run the demo on a SQLite file (the dispatch server on the campus map)",
         description="Runs the dispatch server on a SQLite file with the Carleton campus map and "

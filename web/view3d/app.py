@@ -1,0 +1,86 @@
+"""The 3D fleet view: a viser server beside the dispatch server, following its stream."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import viser
+
+from web.view3d.api import fetch_map
+from web.view3d.campus import campus_map
+from web.view3d.feed import FleetFeed
+from web.view3d.fleet import FleetState
+from web.view3d.panel import FleetPanel
+from web.view3d.robots import RobotMarkers
+from web.view3d.scene import CampusScene, build_scene
+
+
+@dataclass
+class ViewHandle:
+    """A running view: its address, its scene and fleet state, and how to stop it."""
+
+    server: viser.ViserServer
+    host: str
+    campus: CampusScene
+    robots: RobotMarkers
+    panel: FleetPanel
+    feed: FleetFeed
+
+    @property
+    def port(self) -> int:
+        """The port the view listens on (the one chosen when 0 was asked for)."""
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        """The address to open in a browser."""
+        return f"http://{self.host}:{self.port}/"
+
+    @property
+    def state(self) -> FleetState:
+        """The fleet as the view last saw it."""
+        return self.feed.state
+
+    def stop(self) -> None:
+        """Stops following the stream and closes the viser server."""
+        self.feed.stop()
+        self.server.stop()
+
+
+def start_view(
+    server_url: str, key: str | None = None, host: str = "127.0.0.1", port: int = 8080,
+    light: bool = False, map_file: str | Path | None = None,
+) -> ViewHandle:
+    """Starts the view of the server at `server_url` (staff API key `key`) on `host:port`."""
+    m = campus_map(fetch_map(server_url, key), map_file)
+    server = viser.ViserServer(host=host, port=port, label="Hermes fleet", verbose=False)
+    campus = build_scene(server.scene, m, light=light)
+    _aim_camera(server, campus)
+    robots, panel = RobotMarkers(server.scene, m, light=light), FleetPanel(server.gui, server_url)
+    feed = FleetFeed(server_url, key, _redraw(robots, panel))
+    feed.start()
+    return ViewHandle(server, host, campus, robots, panel, feed)
+
+
+def _redraw(robots: RobotMarkers, panel: FleetPanel):
+    """The feed's callback: the robots and the panel redrawn, one change at a time."""
+    lock = threading.Lock()
+
+    def redraw(state: FleetState) -> None:
+        with lock:
+            robots.show(state)
+            panel.show(state)
+
+    return redraw
+
+
+def _aim_camera(server: viser.ViserServer, campus: CampusScene) -> None:
+    """The first camera: above the south of the campus, looking at its middle."""
+    b = campus.bounds
+    cx, cy = (b["x_min"] + b["x_max"]) / 2, (b["y_min"] + b["y_max"]) / 2
+    span = max(b["x_max"] - b["x_min"], b["y_max"] - b["y_min"])
+    server.initial_camera.look_at = (cx, cy, 0.0)
+    server.initial_camera.position = (cx, cy - 0.7 * span, 0.65 * span)
+    server.initial_camera.up = (0.0, 0.0, 1.0)

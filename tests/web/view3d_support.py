@@ -59,8 +59,10 @@ class LiveServer:
 
     def stop(self) -> None:
         """Stops it the way Ctrl-C does, and waits for the thread."""
-        self.server.handle_exit(signal.SIGINT, None)
-        self.thread.join(15)
+        if self.thread.is_alive():
+            self.server.handle_exit(signal.SIGINT, None)
+            self.thread.join(15)
+        self.sock.close()
         AppStatus.should_exit = False  # sse-starlette's flag is process-wide
 
 
@@ -76,6 +78,11 @@ class Campus:
     robot_id: int
     robot_token: str
 
+    def restart(self) -> LiveServer:
+        """A new server on the same database and port, after `live.stop()`."""
+        app = create_app(self.settings, clock=self.clock)
+        return LiveServer(app, port=self.live.port).start()
+
     @property
     def robot_headers(self) -> dict[str, str]:
         return {"Authorization": f"Bearer {self.robot_token}"}
@@ -89,10 +96,11 @@ def serve_campus(tmp_path: Path) -> Iterator[Campus]:
     settings = Settings(database_url=f"sqlite:///{db_path}", background_sweep=False)
     clock = FakeClock()
     live = LiveServer(create_app(settings, clock=clock)).start()
+    campus = Campus(live, db_path, settings, clock, *_stock(live.app, clock))
     try:
-        yield Campus(live, db_path, settings, clock, *_stock(live.app, clock))
+        yield campus
     finally:
-        live.stop()
+        campus.live.stop()
 
 
 def _stock(app, clock: FakeClock) -> tuple[str, int, str]:

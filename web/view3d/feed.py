@@ -115,10 +115,11 @@ class FleetFeed:
             log.warning("hermes view: skipped a %s event: %s", kind, exc)
 
     def _set(self, state: FleetState) -> None:
+        """Draws the new state, then publishes it: a state waiters see is one on screen."""
+        self._on_change(state)
         with self._changed:
             self.state = state
             self._changed.notify_all()
-        self._on_change(state)
 
 
 async def _get_list(client: httpx.AsyncClient, path: str) -> list[dict[str, Any]]:

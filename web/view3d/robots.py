@@ -10,8 +10,8 @@ from sim.tunnel_map import TunnelMap
 from web.view3d.fleet import FleetState, RobotView
 
 STATE_COLOURS = {"busy": (240, 140, 20), "idle": (30, 170, 90), "offline": (130, 130, 130)}
-PIN_HEIGHT_M = 10.0  # the pin over each robot, so it shows from across the campus
-HEAD_RADIUS_M = 1.6
+PIN_HEIGHT_M = 14.0  # the pin over each robot, so it shows from across the campus
+HEAD_RADIUS_M = 2.5
 
 
 @dataclass

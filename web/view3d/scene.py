@@ -60,10 +60,14 @@ def build_scene(scene, m: TunnelMap, *, light: bool = False) -> CampusScene:
 
 
 def _configure(scene, light: bool) -> None:
-    """Z up, lights; the full scene adds an environment map and shadows."""
+    """Z up, lights; the full scene adds an environment map and shadows, the light one a cheap
+    hemisphere light in their place (faces turned from the sun stay readable)."""
     scene.set_up_direction("+z")
     scene.configure_environment_map(None if light else "warehouse", environment_intensity=0.6)
     scene.configure_default_lights(True, cast_shadow=not light)
+    if light:
+        scene.add_light_hemisphere("/lights/sky", sky_color=(255, 255, 255),
+                                   ground_color=(150, 140, 130), intensity=1.2)
 
 
 def _split_walls(m: TunnelMap, walls: list[dict]) -> tuple[list[dict], list[list[dict]]]:

@@ -1,0 +1,91 @@
+"""The 3D view in Debian's Chromium beside a real dispatch server: canvas, panel, a robot moving."""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from pathlib import Path
+
+import httpx
+import pytest
+from playwright.sync_api import sync_playwright
+
+from tests.web.view3d_support import serve_campus
+from web.view3d import start_view
+
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--no-first-run", "--disable-sync"]
+
+
+@pytest.fixture
+def campus(tmp_path):
+    with serve_campus(tmp_path) as running:
+        yield running
+
+
+@pytest.fixture
+def view(campus):
+    handle = start_view(campus.live.url, campus.key, port=0, light=True)
+    yield handle
+    handle.stop()
+
+
+@pytest.fixture
+def page():
+    executable = shutil.which("chromium")
+    assert executable, "Debian's chromium is needed: apt-get install -y chromium"
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
+        yield browser.new_page(viewport={"width": 1280, "height": 800})
+        browser.close()
+
+
+def screenshot_path(tmp_path: Path) -> Path:
+    """Where the screenshot goes: $HERMES_SCREENSHOTS if set (to look at), else the test's tmp."""
+    folder = Path(os.environ.get("HERMES_SCREENSHOTS", tmp_path))
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder / "view3d.png"
+
+
+def report_state(campus, pose: dict, layer: str = "wall_following") -> None:
+    """The robot's own state report, over HTTP with its token."""
+    body = {"layer": layer, "battery": 0.64, "docked": False, "last_beacon": "Southam",
+            "pose": pose}
+    answer = httpx.post(f"{campus.live.url}/api/v1/robots/{campus.robot_id}/state", json=body,
+                        headers=campus.robot_headers, timeout=10)
+    assert answer.status_code == 200, answer.text
+
+
+def test_the_view_shows_the_campus_and_the_fleet_and_follows_a_robot(campus, view, page,
+                                                                       tmp_path):
+    view.feed.wait_for(lambda s: s.connected and campus.robot_id in s.robots, timeout_s=10)
+    page.goto(view.url)
+    page.locator("canvas").first.wait_for(timeout=15_000)
+    page.get_by_text("● Live", exact=True).wait_for(timeout=15_000)
+    page.get_by_role("cell", name="atlas", exact=True).wait_for(timeout=15_000)
+
+    report_state(campus, {"x": 0.0, "y": 60.0, "yaw": math.pi / 2})
+    state = view.feed.wait_for(lambda s: s.robots[campus.robot_id].pose is not None, 10)
+    assert state.robots[campus.robot_id].pose == (0.0, 60.0, math.pi / 2)
+    marker = view.robots.markers[campus.robot_id]
+    assert tuple(marker.frame.position) == (0.0, 60.0, 0.0) and marker.frame.visible
+    assert marker.label.text == "atlas · idle 64%"
+    page.get_by_role("cell", name="wall_following", exact=True).wait_for(timeout=10_000)
+    page.screenshot(path=screenshot_path(tmp_path))
+
+
+def test_the_view_says_disconnected_and_reconnects_when_the_server_returns(campus, view,
+                                                                           tmp_path):
+    view.feed.wait_for(lambda s: s.connected, timeout_s=10)
+    campus.live.stop()
+    down = view.feed.wait_for(lambda s: not s.connected, timeout_s=10)
+    assert "retrying in" in down.problem
+    assert view.panel.status.content.startswith("**○ Disconnected**")
+    assert view.state.robots[campus.robot_id].name == "atlas"  # the last fleet stays shown
+    campus.live = campus.restart()
+    report_state(campus, {"x": 340.0, "y": 150.0, "yaw": 0.0}, layer="docking")
+    state = view.feed.wait_for(
+        lambda s: s.connected and s.robots[campus.robot_id].layer == "docking", timeout_s=15)
+    assert state.robots[campus.robot_id].pose == (340.0, 150.0, 0.0)
+    assert view.panel.status.content.startswith("**● Live**")

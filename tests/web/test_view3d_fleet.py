@@ -7,7 +7,7 @@ import pytest
 from server.protocol import Pose
 from tests.web.view3d_support import delivery_message, robot_message
 from web.view3d.feed import backoff_s
-from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapshot
+from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapshot, with_map
 from web.view3d.panel import deliveries_table, fleet_table, status_text
 from web.view3d.sse import SseDecoder
 
@@ -63,6 +63,15 @@ def test_disconnecting_keeps_the_last_fleet_and_says_why():
     state = disconnected(state, "the server ended the stream")
     assert not state.connected and state.problem == "the server ended the stream"
     assert state.robots[1].name == "atlas"
+
+
+def test_the_map_gives_the_closed_tunnels_and_its_revision():
+    tunnels = [{"a": "Loeb", "b": "Southam", "open": False}, {"a": "Loeb", "b": "Steacie",
+                                                               "open": True}]
+    state = with_map(FleetState(), {"revision": 3, "tunnels": tunnels})
+    assert state.closed_tunnels == {"Loeb-Southam"} and state.map_revision == 3
+    reopened = with_map(state, {"revision": 4, "tunnels": [tunnels[0] | {"open": True}]})
+    assert reopened.closed_tunnels == frozenset() and reopened.map_revision == 4
 
 
 def test_trip_and_unknown_events_change_nothing():

@@ -50,6 +50,15 @@ def test_the_campus_has_a_tunnel_per_map_tunnel_and_a_label_per_node(viser_serve
     assert set(campus.docks) == {n.name for n in m.nodes if n.kind == "destination"}
 
 
+def test_closing_and_reopening_a_tunnel_recolours_its_floor(viser_server, carleton):
+    campus = build_scene(viser_server.scene, carleton, light=True)
+    campus.show_closed(frozenset({"Loeb-Southam"}))
+    assert tuple(campus.tunnels["Loeb-Southam"].floor.color) == CLOSED_FLOOR
+    assert tuple(campus.tunnels["Loeb-Steacie"].floor.color) == OPEN_FLOOR
+    campus.show_closed(frozenset())
+    assert tuple(campus.tunnels["Loeb-Southam"].floor.color) == OPEN_FLOOR
+
+
 def test_a_bent_tunnel_is_walled_along_its_bend(viser_server, carleton):
     campus = build_scene(viser_server.scene, carleton, light=True)
     bent = next(t for t in carleton.tunnels if t.via)

@@ -15,9 +15,9 @@ if TYPE_CHECKING:
 
 def start_view(
     server_url: str, key: str | None = None, host: str = "127.0.0.1", port: int = 8080,
-    light: bool = False, map_file: str | Path | None = None,
+    light: bool = False, map_file: str | Path | None = None, map_poll_s: float = 5.0,
 ) -> ViewHandle:
     """Starts the 3D view of the server at `server_url` on `host:port`; `.stop()` ends it."""
     from web.view3d.app import start_view as start
 
-    return start(server_url, key, host, port, light, map_file)
+    return start(server_url, key, host, port, light, map_file, map_poll_s)

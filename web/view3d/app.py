@@ -11,7 +11,7 @@ import viser
 from web.view3d.api import fetch_map
 from web.view3d.campus import campus_map
 from web.view3d.feed import FleetFeed
-from web.view3d.fleet import FleetState
+from web.view3d.fleet import FleetState, with_map
 from web.view3d.panel import FleetPanel
 from web.view3d.robots import RobotMarkers
 from web.view3d.scene import CampusScene, build_scene
@@ -51,25 +51,29 @@ class ViewHandle:
 
 def start_view(
     server_url: str, key: str | None = None, host: str = "127.0.0.1", port: int = 8080,
-    light: bool = False, map_file: str | Path | None = None,
+    light: bool = False, map_file: str | Path | None = None, map_poll_s: float = 5.0,
 ) -> ViewHandle:
-    """Starts the view of the server at `server_url` (staff API key `key`) on `host:port`."""
-    m = campus_map(fetch_map(server_url, key), map_file)
+    """Starts the view of the server at `server_url` (staff API key `key`) on `host:port`;
+    the map is read again every `map_poll_s` for tunnels closed or reopened."""
+    api_map = fetch_map(server_url, key)
+    m = campus_map(api_map, map_file)
     server = viser.ViserServer(host=host, port=port, label="Hermes fleet", verbose=False)
     campus = build_scene(server.scene, m, light=light)
     _aim_camera(server, campus)
     robots, panel = RobotMarkers(server.scene, m, light=light), FleetPanel(server.gui, server_url)
-    feed = FleetFeed(server_url, key, _redraw(robots, panel))
+    feed = FleetFeed(server_url, key, _redraw(campus, robots, panel), map_poll_s,
+                     initial=with_map(FleetState(), api_map))
     feed.start()
     return ViewHandle(server, host, campus, robots, panel, feed)
 
 
-def _redraw(robots: RobotMarkers, panel: FleetPanel):
-    """The feed's callback: the robots and the panel redrawn, one change at a time."""
+def _redraw(campus: CampusScene, robots: RobotMarkers, panel: FleetPanel):
+    """The feed's callback: tunnels, robots and the panel redrawn, one change at a time."""
     lock = threading.Lock()
 
     def redraw(state: FleetState) -> None:
         with lock:
+            campus.show_closed(state.closed_tunnels)
             robots.show(state)
             panel.show(state)
 

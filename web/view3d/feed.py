@@ -14,7 +14,7 @@ import httpx
 
 from server.protocol import API_PREFIX
 from web.view3d.api import problem_of, staff_headers
-from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapshot
+from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapshot, with_map
 from web.view3d.sse import decode_stream
 
 log = logging.getLogger(__name__)
@@ -34,15 +34,17 @@ class FleetFeed:
     """The fleet state from `GET /api/v1/stream`, with a snapshot of the lists on each connect."""
 
     def __init__(
-        self, server_url: str, key: str | None, on_change: Callable[[FleetState], None]
+        self, server_url: str, key: str | None, on_change: Callable[[FleetState], None],
+        map_poll_s: float = 5.0, initial: FleetState | None = None,
     ) -> None:
-        self.server_url = server_url.rstrip("/")
-        self.state = FleetState()
+        self.server_url, self.map_poll_s = server_url.rstrip("/"), map_poll_s
+        self.state = initial or FleetState()
         self._headers, self._on_change = staff_headers(key), on_change
         self._changed = threading.Condition()
         self._failures = 0
         self._loop: asyncio.AbstractEventLoop | None = None
         self._task: asyncio.Task | None = None
+        self._map_watch: asyncio.Task | None = None
         self._thread = threading.Thread(target=self._run, name="hermes-view-feed", daemon=True)
 
     def start(self) -> None:
@@ -72,12 +74,25 @@ class FleetFeed:
         async with httpx.AsyncClient(
             base_url=self.server_url + API_PREFIX, headers=self._headers, timeout=timeout
         ) as client:
+            self._map_watch = asyncio.create_task(self._watch_map(client))
             while True:
                 problem = await self._session(client)
                 delay = backoff_s(self._failures)
                 self._failures += 1
                 self._set(disconnected(self.state, f"{problem}; retrying in {delay:.1f} s"))
                 await asyncio.sleep(delay)
+
+    async def _watch_map(self, client: httpx.AsyncClient) -> None:
+        """Tunnels closed and reopened show up within `map_poll_s` (the stream does not carry
+        them; the map's revision says when to look)."""
+        while True:
+            await asyncio.sleep(self.map_poll_s)
+            try:
+                api_map = await _get(client, "/map")
+            except (httpx.HTTPError, StreamRefused):
+                continue  # the stream's own reconnects say what is wrong
+            if api_map["revision"] != self.state.map_revision:
+                self._set(with_map(self.state, api_map))
 
     async def _session(self, client: httpx.AsyncClient) -> str:
         """Follows one connection to its end; returns why it ended."""
@@ -102,11 +117,12 @@ class FleetFeed:
 
     async def _connected(self, client: httpx.AsyncClient, hello: dict[str, Any]) -> None:
         """On each (re)connect: the lists as they are now, so nothing missed while away stays."""
-        robots, deliveries = await asyncio.gather(
-            _get_list(client, "/robots"), _get_list(client, "/deliveries")
+        robots, deliveries, api_map = await asyncio.gather(
+            _get(client, "/robots"), _get(client, "/deliveries"), _get(client, "/map")
         )
         self._failures = 0
-        self._set(from_snapshot(apply_event(self.state, "hello", hello), robots, deliveries))
+        state = from_snapshot(apply_event(self.state, "hello", hello), robots, deliveries)
+        self._set(with_map(state, api_map))
 
     def _apply(self, kind: str, text: str) -> None:
         try:
@@ -122,7 +138,7 @@ class FleetFeed:
             self._changed.notify_all()
 
 
-async def _get_list(client: httpx.AsyncClient, path: str) -> list[dict[str, Any]]:
+async def _get(client: httpx.AsyncClient, path: str) -> Any:
     answer = await client.get(path)
     if answer.status_code != 200:
         raise StreamRefused(problem_of(answer))

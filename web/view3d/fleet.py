@@ -75,6 +75,8 @@ class FleetState:
     deliveries: Mapping[int, DeliveryView] = field(default_factory=dict)
     connected: bool = False
     problem: str | None = None  # why the stream is down, when it is
+    map_revision: int | None = None
+    closed_tunnels: frozenset[str] = frozenset()  # labels such as `Loeb-Southam`
 
     def robots_by_name(self) -> list[RobotView]:
         """The robots, sorted by name."""
@@ -104,6 +106,12 @@ def from_snapshot(
     fleet = {row["id"]: RobotView.from_message(row) for row in robots}
     found = (DeliveryView.from_message(row) for row in deliveries)
     return replace(state, robots=fleet, deliveries={d.id: d for d in found if d.open})
+
+
+def with_map(state: FleetState, api_map: Mapping[str, Any]) -> FleetState:
+    """The fleet with the map's revision and closed tunnels (`GET /api/v1/map`)."""
+    closed = frozenset(f"{t['a']}-{t['b']}" for t in api_map["tunnels"] if not t["open"])
+    return replace(state, map_revision=api_map["revision"], closed_tunnels=closed)
 
 
 def disconnected(state: FleetState, problem: str) -> FleetState:

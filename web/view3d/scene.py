@@ -38,6 +38,14 @@ class CampusScene:
     beacons: dict[str, Any] = field(default_factory=dict)
     docks: dict[str, Any] = field(default_factory=dict)
 
+    def show_closed(self, closed: frozenset[str]) -> None:
+        """Colours the floor of each closed tunnel red, and of each open one grey."""
+        for label, drawing in self.tunnels.items():
+            is_open = label not in closed
+            if drawing.open != is_open:
+                drawing.floor.color = OPEN_FLOOR if is_open else CLOSED_FLOOR
+                drawing.open = is_open
+
 
 def build_scene(scene, m: TunnelMap, *, light: bool = False) -> CampusScene:
     """Draws the campus of map `m` on a viser scene; `light` drops shadows and the environment."""

@@ -1,4 +1,4 @@
-"""The 3D view in Debian's Chromium beside a real dispatch server: canvas, panel, a robot moving."""
+"""The 3D view beside a real dispatch server: in Chromium, a dropped stream, a closed tunnel."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from playwright.sync_api import sync_playwright
 
 from tests.web.view3d_support import serve_campus
 from web.view3d import start_view
+from web.view3d.scene import CLOSED_FLOOR, OPEN_FLOOR
 
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
                  "--disable-component-update", "--no-first-run", "--disable-sync"]
@@ -26,7 +27,7 @@ def campus(tmp_path):
 
 @pytest.fixture
 def view(campus):
-    handle = start_view(campus.live.url, campus.key, port=0, light=True)
+    handle = start_view(campus.live.url, campus.key, port=0, light=True, map_poll_s=0.2)
     yield handle
     handle.stop()
 
@@ -89,3 +90,17 @@ def test_the_view_says_disconnected_and_reconnects_when_the_server_returns(campu
         lambda s: s.connected and s.robots[campus.robot_id].layer == "docking", timeout_s=15)
     assert state.robots[campus.robot_id].pose == (340.0, 150.0, 0.0)
     assert view.panel.status.content.startswith("**● Live**")
+
+
+def test_a_tunnel_closed_by_an_admin_turns_red_in_the_view(campus, view):
+    view.feed.wait_for(lambda s: s.connected, timeout_s=10)
+    headers = {"Authorization": f"Bearer {campus.key}"}
+    tunnels = httpx.get(f"{campus.live.url}/api/v1/map", headers=headers).json()["tunnels"]
+    tunnel = next(t for t in tunnels if (t["a"], t["b"]) == ("Loeb", "Southam"))
+    path = f"{campus.live.url}/api/v1/map/tunnels/{tunnel['id']}"
+    assert httpx.post(f"{path}/close", headers=headers).status_code == 200
+    view.feed.wait_for(lambda s: "Loeb-Southam" in s.closed_tunnels, timeout_s=10)
+    assert tuple(view.campus.tunnels["Loeb-Southam"].floor.color) == CLOSED_FLOOR
+    assert httpx.post(f"{path}/open", headers=headers).status_code == 200
+    view.feed.wait_for(lambda s: not s.closed_tunnels, timeout_s=10)
+    assert tuple(view.campus.tunnels["Loeb-Southam"].floor.color) == OPEN_FLOOR

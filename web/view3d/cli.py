@@ -42,9 +42,19 @@ def cmd_view(args) -> int:
         return 1
     print(f"Hermes 3D view of {args.server}: {handle.url} (Ctrl-C stops it)", flush=True)
     try:
-        threading.Event().wait()
-    except KeyboardInterrupt:
-        print("hermes view: stopping", flush=True)
+        _wait_for_stop_signal()
     finally:
+        print("hermes view: stopping", flush=True)
         handle.stop()
     return 0
+
+
+def _wait_for_stop_signal() -> None:
+    """Blocks until Ctrl-C (SIGINT) or SIGTERM."""
+    import signal
+
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    while not stop.wait(1.0):  # a timed wait, so signals are handled promptly
+        pass

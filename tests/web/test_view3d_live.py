@@ -104,3 +104,12 @@ def test_a_tunnel_closed_by_an_admin_turns_red_in_the_view(campus, view):
     assert httpx.post(f"{path}/open", headers=headers).status_code == 200
     view.feed.wait_for(lambda s: not s.closed_tunnels, timeout_s=10)
     assert tuple(view.campus.tunnels["Loeb-Southam"].floor.color) == OPEN_FLOOR
+
+
+def test_the_view_stops_cleanly_even_at_once(campus):
+    handle = start_view(campus.live.url, campus.key, port=0, light=True)
+    port = handle.port
+    handle.stop()
+    assert not handle.feed.alive
+    with pytest.raises(httpx.ConnectError):
+        httpx.get(f"http://127.0.0.1:{port}/", timeout=2)

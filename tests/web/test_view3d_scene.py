@@ -137,3 +137,15 @@ def test_the_map_comes_from_the_server_with_the_key(campus):
     with pytest.raises(ViewError, match="cannot reach"):
         fetch_map("http://127.0.0.1:9", campus.key, timeout_s=2)
     assert httpx.get(campus.live.url + "/api/v1/map").status_code == 401
+
+
+def test_a_report_redraws_only_the_robot_that_changed(viser_server, carleton):
+    markers = RobotMarkers(viser_server.scene, carleton, light=True)
+    state = apply_event(FleetState(), "robot", robot_message(1, "atlas"))
+    state = apply_event(state, "robot", robot_message(2, "iris"))
+    markers.show(state)
+    for marker in markers.markers.values():
+        marker.label.text = "untouched"
+    markers.show(apply_event(state, "robot", robot_message(2, "iris", battery=0.5)))
+    assert markers.markers[1].label.text == "untouched"
+    assert markers.markers[2].label.text == "iris · idle 50%"

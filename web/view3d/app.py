@@ -58,9 +58,14 @@ def start_view(
     api_map = fetch_map(server_url, key)
     m = campus_map(api_map, map_file)
     server = viser.ViserServer(host=host, port=port, label="Hermes fleet", verbose=False)
-    campus = build_scene(server.scene, m, light=light)
-    _aim_camera(server, campus)
-    robots, panel = RobotMarkers(server.scene, m, light=light), FleetPanel(server.gui, server_url)
+    try:
+        campus = build_scene(server.scene, m, light=light)
+        _aim_camera(server, campus)
+        robots = RobotMarkers(server.scene, m, light=light)
+        panel = FleetPanel(server.gui, server_url)
+    except BaseException:
+        server.stop()
+        raise
     feed = FleetFeed(server_url, key, _redraw(campus, robots, panel), map_poll_s,
                      initial=with_map(FleetState(), api_map))
     feed.start()

@@ -40,7 +40,8 @@ class FleetFeed:
         self.server_url, self.map_poll_s = server_url.rstrip("/"), map_poll_s
         self.state = initial or FleetState()
         self._headers, self._on_change = staff_headers(key), on_change
-        self._changed = threading.Condition()
+        self._changed, self._lifecycle = threading.Condition(), threading.Lock()
+        self._stopping = False
         self._failures = 0
         self._loop: asyncio.AbstractEventLoop | None = None
         self._task: asyncio.Task | None = None
@@ -53,9 +54,18 @@ class FleetFeed:
 
     def stop(self) -> None:
         """Stops following the stream and waits for the thread to end."""
-        if self._loop is not None and self._task is not None:
-            self._loop.call_soon_threadsafe(self._task.cancel)
-        self._thread.join(10)
+        with self._lifecycle:
+            self._stopping = True
+            if self._task is not None and self._thread.is_alive():
+                with contextlib.suppress(RuntimeError):  # the loop closed meanwhile
+                    self._loop.call_soon_threadsafe(self._task.cancel)
+        if self._thread.is_alive():
+            self._thread.join(10)
+
+    @property
+    def alive(self) -> bool:
+        """Whether the feed's thread is still running."""
+        return self._thread.is_alive()
 
     def wait_for(self, predicate: Callable[[FleetState], bool], timeout_s: float) -> FleetState:
         """Blocks until the fleet state satisfies `predicate`; TimeoutError past the deadline."""
@@ -69,7 +79,10 @@ class FleetFeed:
             asyncio.run(self._main())
 
     async def _main(self) -> None:
-        self._loop, self._task = asyncio.get_running_loop(), asyncio.current_task()
+        with self._lifecycle:
+            if self._stopping:
+                return
+            self._loop, self._task = asyncio.get_running_loop(), asyncio.current_task()
         timeout = httpx.Timeout(10.0, read=READ_TIMEOUT_S)
         async with httpx.AsyncClient(
             base_url=self.server_url + API_PREFIX, headers=self._headers, timeout=timeout
@@ -132,7 +145,10 @@ class FleetFeed:
 
     def _set(self, state: FleetState) -> None:
         """Draws the new state, then publishes it: a state waiters see is one on screen."""
-        self._on_change(state)
+        try:
+            self._on_change(state)
+        except Exception:  # a drawing bug is logged; the feed goes on following the stream
+            log.exception("hermes view: could not draw the fleet")
         with self._changed:
             self.state = state
             self._changed.notify_all()

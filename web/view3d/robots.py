@@ -48,12 +48,16 @@ class RobotMarkers:
     def __init__(self, scene, m: TunnelMap, *, light: bool = False) -> None:
         self._scene, self._map, self._light = scene, m, light
         self.markers: dict[int, RobotMarker] = {}
+        self._drawn: dict[int, RobotView] = {}
 
     def show(self, state: FleetState) -> None:
-        """Moves, recolours and relabels every robot; adds the new ones."""
+        """Moves, recolours and relabels the robots that changed; adds the new ones."""
         for robot in state.robots.values():
+            if self._drawn.get(robot.id) == robot:
+                continue  # one robot's report redraws that robot only
             marker = self.markers.get(robot.id) or self._add(robot)
             self._update(marker, robot)
+            self._drawn[robot.id] = robot
 
     def _add(self, robot: RobotView) -> RobotMarker:
         name, shadow = f"/robots/{robot.id}", not self._light

@@ -58,6 +58,16 @@ def report_state(campus, pose: dict, layer: str = "wall_following") -> None:
     assert answer.status_code == 200, answer.text
 
 
+def submit_delivery(campus) -> int:
+    """A delivery from Loeb to Nicol, submitted with the staff key; its id."""
+    body = {"sender": "Mail room", "recipient": "Dr. Ada", "pickup": "Loeb",
+            "destination": "Nicol"}
+    answer = httpx.post(f"{campus.live.url}/api/v1/deliveries", json=body, timeout=10,
+                        headers={"Authorization": f"Bearer {campus.key}"})
+    assert answer.status_code == 201, answer.text
+    return answer.json()["id"]
+
+
 def test_the_view_shows_the_campus_and_the_fleet_and_follows_a_robot(campus, view, page,
                                                                        tmp_path):
     view.feed.wait_for(lambda s: s.connected and campus.robot_id in s.robots, timeout_s=10)
@@ -73,6 +83,14 @@ def test_the_view_shows_the_campus_and_the_fleet_and_follows_a_robot(campus, vie
     assert tuple(marker.frame.position) == (0.0, 60.0, 0.0) and marker.frame.visible
     assert marker.label.text == "atlas · idle 64%"
     page.get_by_role("cell", name="wall_following", exact=True).wait_for(timeout=10_000)
+
+    delivery = submit_delivery(campus)  # the idle robot gets it at once
+    state = view.feed.wait_for(lambda s: delivery in s.deliveries, 10)
+    assert (state.deliveries[delivery].status, state.deliveries[delivery].robot_id) == (
+        "assigned", campus.robot_id)
+    row = page.get_by_role("row").filter(has_text="Nicol")
+    row.get_by_role("cell", name="assigned", exact=True).wait_for(timeout=10_000)
+    row.get_by_role("cell", name="atlas", exact=True).wait_for(timeout=10_000)
     page.screenshot(path=screenshot_path(tmp_path))
 
 

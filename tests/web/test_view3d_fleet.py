@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from server.protocol import Pose
-from tests.web.view3d_support import delivery_message, robot_message
+from tests.web.view3d_support import delivery_message, robot_message, trip_message
 from web.view3d.feed import backoff_s
 from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapshot, with_map
 from web.view3d.panel import deliveries_table, fleet_table, status_text
@@ -74,9 +74,24 @@ def test_the_map_gives_the_closed_tunnels_and_its_revision():
     assert reopened.closed_tunnels == frozenset() and reopened.map_revision == 4
 
 
-def test_trip_and_unknown_events_change_nothing():
+def test_a_trip_gives_its_robot_the_route_of_the_leg_it_drives_until_it_ends():
+    state = apply_event(FleetState(), "trip", trip_message(4, [("done", ["LoebDock", "Loeb"]),
+                                                               ("active", ["Loeb", "Nicol"])]))
+    assert state.routes == {1: ("Loeb", "Nicol")}
+    state = apply_event(state, "trip", trip_message(4, [("done", ["Loeb", "Nicol"])],
+                                                    status="done"))
+    assert state.routes == {}
+
+
+def test_the_snapshot_keeps_only_the_routes_of_robots_on_a_trip():
+    state = apply_event(FleetState(), "trip", trip_message(4, [("active", ["Loeb", "Nicol"])]))
+    state = apply_event(state, "trip", trip_message(5, [("active", ["UC", "Canal"])], robot_id=2))
+    robots = [robot_message(1, trip_id="4"), robot_message(2, "iris", trip_id=None)]
+    assert from_snapshot(state, robots, []).routes == {1: ("Loeb", "Nicol")}
+
+
+def test_unknown_events_change_nothing():
     state = apply_event(FleetState(), "robot", robot_message())
-    assert apply_event(state, "trip", {"id": "4", "status": "active"}) == state
     assert apply_event(state, "weather", {"rain": True}) == state
 
 
@@ -88,6 +103,7 @@ def test_trip_and_unknown_events_change_nothing():
         ("robot", {"id": 1, "name": "a", "pose": {"x": 1.0}}, "bad pose"),
         ("robot", ["not", "an", "object"], "'id'"),
         ("delivery", {"id": 3}, "'status'"),
+        ("trip", {"id": "4", "status": "active"}, "'robot_id'"),
     ],
 )
 def test_a_malformed_event_is_refused_with_what_is_missing(kind, data, named):

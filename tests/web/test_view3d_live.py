@@ -91,6 +91,9 @@ def test_the_view_shows_the_campus_and_the_fleet_and_follows_a_robot(campus, vie
     row = page.get_by_role("row").filter(has_text="Nicol")
     row.get_by_role("cell", name="assigned", exact=True).wait_for(timeout=10_000)
     row.get_by_role("cell", name="atlas", exact=True).wait_for(timeout=10_000)
+    state = view.feed.wait_for(lambda s: campus.robot_id in s.routes, 10)
+    assert state.routes[campus.robot_id][-1] == "LoebDock"  # first the pickup leg, at Loeb
+    assert campus.robot_id in view.routes.lines
     page.screenshot(path=screenshot_path(tmp_path))
 
 

@@ -9,11 +9,12 @@ import httpx
 import pytest
 
 from sim.tunnel_map import load_map, map_to_dict, shipped_map_path
-from tests.web.view3d_support import robot_message, serve_campus
+from tests.web.view3d_support import robot_message, serve_campus, trip_message
 from web.view3d.api import ViewError, fetch_map
 from web.view3d.campus import campus_map, straight_map
 from web.view3d.fleet import FleetState, apply_event
 from web.view3d.robots import RobotMarkers, robot_caption
+from web.view3d.routes import RouteLines, route_polyline
 from web.view3d.scene import CLOSED_FLOOR, OPEN_FLOOR, build_scene, node_caption
 
 
@@ -149,3 +150,22 @@ def test_a_report_redraws_only_the_robot_that_changed(viser_server, carleton):
     markers.show(apply_event(state, "robot", robot_message(2, "iris", battery=0.5)))
     assert markers.markers[1].label.text == "untouched"
     assert markers.markers[2].label.text == "iris · idle 50%"
+
+
+def test_a_route_follows_the_bends_of_its_tunnels_either_way(carleton):
+    bent = next(t for t in carleton.tunnels if t.via)
+    a, b = carleton.node(bent.a).position, carleton.node(bent.b).position
+    assert route_polyline(carleton, (bent.a, bent.b)) == [a, *bent.via, b]
+    assert route_polyline(carleton, (bent.b, bent.a)) == [b, *reversed(bent.via), a]
+
+
+def test_a_robots_route_is_drawn_while_it_drives_and_removed_after(viser_server, carleton):
+    lines = RouteLines(viser_server.scene, carleton)
+    state = apply_event(FleetState(), "trip", trip_message(4, [("active", ["Loeb", "Southam"])]))
+    lines.show(state)
+    points = lines.lines[1].points
+    assert points.shape == (1, 2, 3) and tuple(points[0, 1, :2]) == (0.0, 120.0)
+    lines.show(apply_event(state, "trip", trip_message(4, [("active", ["Loeb", "Nowhere"])])))
+    assert 1 not in lines.lines  # a route off this map is not drawn
+    lines.show(FleetState())
+    assert lines.lines == {}

@@ -19,7 +19,7 @@ from sse_starlette.sse import AppStatus
 
 from server.app import create_app
 from server.migrate import upgrade
-from server.schemas import DeliveryRead, RobotRead
+from server.schemas import DeliveryRead, LegRead, RobotRead, TripRead
 from server.services import maps, robots, staff
 from server.settings import Settings
 from sim.tunnel_map import shipped_map_path
@@ -131,3 +131,13 @@ def delivery_message(delivery_id=1, status="queued", robot_id=None, **fields) ->
                   created_at=NOW, updated_at=NOW, robot_id=robot_id, trip_id=None,
                   timestamps={}, steps=[])
     return DeliveryRead(**{**values, **fields}).model_dump(mode="json")
+
+
+def trip_message(trip_id, legs, status="active", robot_id=1) -> dict:
+    """A `trip` event's data exactly as the server builds it; `legs` as (status, route)."""
+    leg_rows = [LegRead(kind="pickup", to=route[-1], status=leg_status, route=route,
+                        started_at=NOW, arrived_at=None, done_at=None)
+                for leg_status, route in legs]
+    return TripRead(id=str(trip_id), robot_id=robot_id, delivery_id=1, status=status,
+                    reason=None, created_at=NOW, ended_at=None, legs=leg_rows).model_dump(
+                        mode="json")

@@ -14,6 +14,7 @@ from web.view3d.feed import FleetFeed
 from web.view3d.fleet import FleetState, with_map
 from web.view3d.panel import FleetPanel
 from web.view3d.robots import RobotMarkers
+from web.view3d.routes import RouteLines
 from web.view3d.scene import CampusScene, build_scene
 
 
@@ -25,6 +26,7 @@ class ViewHandle:
     host: str
     campus: CampusScene
     robots: RobotMarkers
+    routes: RouteLines
     panel: FleetPanel
     feed: FleetFeed
 
@@ -61,25 +63,27 @@ def start_view(
     try:
         campus = build_scene(server.scene, m, light=light)
         _aim_camera(server, campus)
-        robots = RobotMarkers(server.scene, m, light=light)
+        robots, routes = RobotMarkers(server.scene, m, light=light), RouteLines(server.scene, m)
         panel = FleetPanel(server.gui, server_url)
     except BaseException:
         server.stop()
         raise
-    feed = FleetFeed(server_url, key, _redraw(campus, robots, panel), map_poll_s,
+    feed = FleetFeed(server_url, key, _redraw(campus, robots, routes, panel), map_poll_s,
                      initial=with_map(FleetState(), api_map))
     feed.start()
-    return ViewHandle(server, host, campus, robots, panel, feed)
+    return ViewHandle(server, host, campus, robots, routes, panel, feed)
 
 
-def _redraw(campus: CampusScene, robots: RobotMarkers, panel: FleetPanel):
-    """The feed's callback: tunnels, robots and the panel redrawn, one change at a time."""
+def _redraw(campus: CampusScene, robots: RobotMarkers, routes: RouteLines, panel: FleetPanel):
+    """The feed's callback: tunnels, robots, routes and the panel redrawn, one change at a
+    time."""
     lock = threading.Lock()
 
     def redraw(state: FleetState) -> None:
         with lock:
             campus.show_closed(state.closed_tunnels)
             robots.show(state)
+            routes.show(state)
             panel.show(state)
 
     return redraw

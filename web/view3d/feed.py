@@ -18,6 +18,7 @@ from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapsho
 from web.view3d.sse import decode_stream
 
 log = logging.getLogger(__name__)
+STREAM_KINDS = "robot,delivery,trip"
 READ_TIMEOUT_S = 45.0  # the server pings every 15 s: three missed pings mean the link is dead
 
 
@@ -118,7 +119,7 @@ class FleetFeed:
         return "the server ended the stream"
 
     async def _follow(self, client: httpx.AsyncClient) -> None:
-        async with client.stream("GET", "/stream", params={"types": "robot,delivery"}) as answer:
+        async with client.stream("GET", "/stream", params={"types": STREAM_KINDS}) as answer:
             if answer.status_code != 200:
                 await answer.aread()
                 raise StreamRefused(problem_of(answer))

@@ -75,6 +75,7 @@ class FleetState:
     deliveries: Mapping[int, DeliveryView] = field(default_factory=dict)
     connected: bool = False
     problem: str | None = None  # why the stream is down, when it is
+    routes: Mapping[int, tuple[str, ...]] = field(default_factory=dict)  # robot id: its leg
     map_revision: int | None = None
     closed_tunnels: frozenset[str] = frozenset()  # labels such as `Loeb-Southam`
 
@@ -88,7 +89,8 @@ class FleetState:
 
 
 def apply_event(state: FleetState, kind: str, data: Mapping[str, Any]) -> FleetState:
-    """The fleet after one stream event (`hello`, `robot`, `delivery`; others change nothing)."""
+    """The fleet after one stream event (`hello`, `robot`, `delivery`, `trip`; others change
+    nothing)."""
     if kind == "hello":
         return replace(state, connected=True, problem=None)
     if kind == "robot":
@@ -96,16 +98,31 @@ def apply_event(state: FleetState, kind: str, data: Mapping[str, Any]) -> FleetS
         return replace(state, robots={**state.robots, robot.id: robot})
     if kind == "delivery":
         return replace(state, deliveries=_with_delivery(state.deliveries, data))
+    if kind == "trip":
+        return replace(state, routes=_with_route(state.routes, data))
     return state
+
+
+def current_route(trip: Mapping[str, Any]) -> tuple[str, ...]:
+    """The nodes of an active trip's current leg (the first not done); empty once it ends."""
+    if trip.get("status") != "active":
+        return ()
+    for leg in trip.get("legs") or ():
+        if leg.get("status") != "done":
+            return tuple(leg.get("route") or ())
+    return ()
 
 
 def from_snapshot(
     state: FleetState, robots: Iterable[Mapping[str, Any]], deliveries: Iterable[Mapping[str, Any]]
 ) -> FleetState:
-    """The fleet as the server's lists give it (robots, deliveries), keeping the connection."""
+    """The fleet as the server's lists give it (robots, deliveries), keeping the connection and
+    the routes of robots still on a trip (the server lists no trips)."""
     fleet = {row["id"]: RobotView.from_message(row) for row in robots}
     found = (DeliveryView.from_message(row) for row in deliveries)
-    return replace(state, robots=fleet, deliveries={d.id: d for d in found if d.open})
+    routes = {k: v for k, v in state.routes.items() if k in fleet and fleet[k].trip_id}
+    return replace(state, robots=fleet, deliveries={d.id: d for d in found if d.open},
+                   routes=routes)
 
 
 def with_map(state: FleetState, api_map: Mapping[str, Any]) -> FleetState:
@@ -136,6 +153,16 @@ def _pose(pose: Any) -> tuple[float, float, float] | None:
         return (float(pose["x"]), float(pose["y"]), float(pose.get("yaw", 0.0)))
     except (TypeError, KeyError, ValueError, AttributeError) as exc:
         raise ValueError(f"a robot event with a bad pose: {pose!r:.200}") from exc
+
+
+def _with_route(
+    routes: Mapping[int, tuple[str, ...]], trip: Mapping[str, Any]
+) -> dict[int, tuple[str, ...]]:
+    robot_id = _required(trip, "robot_id", "trip")
+    kept = {k: v for k, v in routes.items() if k != robot_id}
+    if route := current_route(trip):
+        kept[robot_id] = route
+    return kept
 
 
 def _required(data: Mapping[str, Any], name: str, kind: str) -> Any:

@@ -53,6 +53,9 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     app.add_middleware(RobotLane, owner=app)
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")
+    from web.pages import install as install_pages  # the staff pages and live map (web/)
+
+    install_pages(app)
     return app
 
 

@@ -75,6 +75,18 @@ class Pose(BaseModel):
     yaw: float
 
 
+class Mind(_Body):
+    """A compact summary of the robot's BDI agent: its layer, intentions and their beliefs."""
+
+    layer: str | None = Field(default=None, max_length=50, description="the BDI layer it is in")
+    intentions: list[Annotated[str, Field(max_length=200)]] = Field(
+        default_factory=list, max_length=12, description="its intentions, the focused one first"
+    )
+    beliefs: list[Annotated[str, Field(max_length=200)]] = Field(
+        default_factory=list, max_length=32, description="the beliefs that drive them"
+    )
+
+
 class StateReport(_Body):
     """`POST /robots/{id}/state`: the latest state; also the heartbeat."""
 
@@ -83,6 +95,7 @@ class StateReport(_Body):
     docked: bool
     last_beacon: str | None = Field(default=None, max_length=100)
     pose: Pose | None = None
+    mind: Mind | None = Field(default=None, description="optional: kept in the event log")
 
 
 class RobotEventReport(_Body):

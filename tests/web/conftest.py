@@ -1,0 +1,162 @@
+"""Fixtures for the pages: the real app on a fresh SQLite file with the test maze and staff,
+an httpx client speaking to it (signed in through the sign-in form), and a live server."""
+
+from __future__ import annotations
+
+import json
+import re
+import threading
+import time
+from collections.abc import AsyncIterator, Iterator
+from dataclasses import dataclass
+from datetime import UTC, datetime, timedelta
+
+import httpx
+import pytest
+
+from server.app import create_app
+from server.migrate import upgrade
+from server.services import maps, robots, staff
+from server.settings import Settings
+from sim.tunnel_map import shipped_map_path
+
+PASSWORD = "correct horse battery"
+CSRF = re.compile(r'name="csrf_token" value="([0-9a-f]+)"')
+
+
+class Clock:
+    """A virtual clock: it moves only when a test advances it."""
+
+    def __init__(self) -> None:
+        self.now = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
+
+    def __call__(self) -> datetime:
+        return self.now
+
+    def advance(self, seconds: float) -> None:
+        self.now += timedelta(seconds=seconds)
+
+
+@dataclass
+class Robot:
+    """A robot made for a test and its token."""
+
+    id: int
+    token: str
+
+    @property
+    def headers(self) -> dict[str, str]:
+        return {"Authorization": f"Bearer {self.token}"}
+
+
+def prepare(app, now: datetime) -> str:
+    """Imports the test maze, creates the staff (ada, admin; bob) and an API key; the key."""
+    data = json.loads(shipped_map_path("test-maze").read_text())
+    with app.state.session_factory() as session:
+        maps.import_map(session=session, data=data, now=now, source="test-maze.json")
+        staff.create_user(session=session, name="ada", password=PASSWORD, admin=True, now=now)
+        staff.create_user(session=session, name="bob", password=PASSWORD, admin=False, now=now)
+        return staff.create_api_key(session=session, name="tests", admin=True, now=now)[1]
+
+
+def add_robot(app, name: str, home: str, now: datetime) -> Robot:
+    """A robot docked at `home`, made by the service `hermes robots create` uses."""
+    with app.state.session_factory() as session:
+        view = app.state.map_cache.view(session)
+        robot, token = robots.create_robot(session=session, name=name, home=home, now=now,
+                                           view=view)
+        return Robot(robot.id, token)
+
+
+class Pages:
+    """The app under test, a browser-like client of its pages, and the API beside them."""
+
+    def __init__(self, app, client: httpx.AsyncClient, clock: Clock, key: str) -> None:
+        self.app, self.client, self.clock = app, client, clock
+        self.api = {"Authorization": f"Bearer {key}"}
+
+    async def token(self, path: str = "/signin") -> str:
+        """The CSRF token of the forms on a page."""
+        page = await self.client.get(path)
+        return CSRF.search(page.text).group(1)
+
+    async def sign_in(self, name: str = "ada", password: str = PASSWORD) -> httpx.Response:
+        token = await self.token()
+        form = {"csrf_token": token, "name": name, "password": password, "next": "/deliveries"}
+        return await self.client.post("/signin", data=form)
+
+    async def post_form(self, path: str, form: dict, page: str | None = None) -> httpx.Response:
+        """Posts a form with the CSRF token of `page` (the form's own page by default)."""
+        token = await self.token(page or path)
+        return await self.client.post(path, data={"csrf_token": token, **form})
+
+    async def deliveries(self) -> list[dict]:
+        answer = await self.client.get("/api/v1/deliveries", headers=self.api)
+        assert answer.status_code == 200, answer.text
+        return answer.json()
+
+    def robot(self, name: str = "r1", home: str = "B1") -> Robot:
+        return add_robot(self.app, name, home, self.clock())
+
+    async def robot_call(self, robot: Robot, call: str, body: dict) -> dict:
+        path = f"/api/v1/robots/{robot.id}/{call}"
+        answer = await self.client.post(path, json=body, headers=robot.headers)
+        assert answer.status_code == 200, answer.text
+        return answer.json()
+
+
+@pytest.fixture
+def database(tmp_path) -> str:
+    """A fresh, migrated SQLite file."""
+    url = f"sqlite:///{tmp_path / 'hermes.db'}"
+    upgrade(url)
+    return url
+
+
+@pytest.fixture
+async def pages(database) -> AsyncIterator[Pages]:
+    """The real app with the test maze and its staff, and a client with a cookie jar."""
+    clock = Clock()
+    settings = Settings(database_url=database, background_sweep=False, db_pool_size=5)
+    app = create_app(settings, clock=clock)
+    async with app.router.lifespan_context(app):
+        key = prepare(app, clock())
+        transport = httpx.ASGITransport(app=app)
+        async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
+            yield Pages(app, client, clock, key)
+
+
+@dataclass
+class LiveServer:
+    """A real uvicorn server of the app on a free port."""
+
+    app: object
+    url: str
+    key: str
+
+    def robot(self, name: str, home: str) -> Robot:
+        return add_robot(self.app, name, home, datetime.now(UTC))
+
+
+@pytest.fixture
+def live_server(database) -> Iterator[LiveServer]:
+    """`hermes serve` as a test runs it: uvicorn on 127.0.0.1, on a port the system picks."""
+    import uvicorn
+
+    app = create_app(Settings(database_url=database, db_pool_size=5))
+    config = uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning",
+                            timeout_graceful_shutdown=2)
+    server = uvicorn.Server(config)
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 20
+    while not server.started:
+        assert time.monotonic() < deadline and thread.is_alive(), "the server did not start"
+        time.sleep(0.02)
+    port = server.servers[0].sockets[0].getsockname()[1]
+    key = prepare(app, datetime.now(UTC))
+    try:
+        yield LiveServer(app, f"http://127.0.0.1:{port}", key)
+    finally:
+        server.should_exit = True
+        thread.join(timeout=10)

@@ -1,7 +1,8 @@
 """The tunnel map as the live map draws it: SVG coordinates from the map's metres.
 
-The map's y runs north and SVG's runs down, so y is flipped; a margin keeps the labels of the
-outermost buildings inside the picture. Pure functions of the map, tested without a browser.
+The map's y runs north and SVG's runs down, so y is flipped. Sizes (labels, markers, the
+margin that keeps the outermost labels inside) follow one drawing unit, a fixed share of the
+map's extent, so a 20 m test maze and a 500 m campus look alike. Pure functions of the map.
 """
 
 from __future__ import annotations
@@ -10,7 +11,8 @@ from dataclasses import dataclass, field
 
 from server.schemas import MapRead, RobotRead
 
-MARGIN_M = 25.0  # [m] around the outermost nodes
+UNITS_ACROSS = 45.0  # drawing units across the map's larger extent
+MARGIN_UNITS = 5.0  # around the outermost nodes
 
 
 @dataclass(frozen=True)
@@ -22,19 +24,28 @@ class Frame:
     width: float
     height: float
 
+    @property
+    def unit(self) -> float:
+        """The drawing unit [m]: a label's size, a marker's."""
+        return max(self.width, self.height, 10.0) / UNITS_ACROSS
+
+    @property
+    def margin(self) -> float:
+        """The space around the outermost nodes [m]."""
+        return round(MARGIN_UNITS * self.unit, 3)
+
     def point(self, x: float, y: float) -> tuple[float, float]:
         """The SVG point of a map position [m]."""
-        return (round(x - self.min_x + MARGIN_M, 2), round(self.max_y - y + MARGIN_M, 2))
+        return (round(x - self.min_x + self.margin, 2), round(self.max_y - y + self.margin, 2))
 
     @property
     def view_box(self) -> str:
         """The SVG `viewBox` holding the whole map and its margin."""
-        return f"0 0 {self.width + 2 * MARGIN_M:.1f} {self.height + 2 * MARGIN_M:.1f}"
+        return f"0 0 {self.width + 2 * self.margin:.2f} {self.height + 2 * self.margin:.2f}"
 
-    @property
-    def label_size(self) -> float:
-        """A font size that stays readable whatever the map's extent."""
-        return round(max(self.width, self.height, 40.0) / 55.0, 2)
+    def size(self, units: float) -> float:
+        """A length of so many drawing units, rounded for the SVG."""
+        return round(units * self.unit, 3)
 
 
 @dataclass(frozen=True)
@@ -73,7 +84,7 @@ def drawing(map_read: MapRead, bends: dict[tuple[str, str], list[list[float]]]) 
     for node in map_read.nodes:
         x, y = frame.point(node.x, node.y)
         result.nodes.append({"name": node.name, "kind": node.kind, "building": node.building,
-                             "x": x, "y": y})
+                             "x": x, "y": y, "right": node.x > frame.min_x + frame.width / 2})
     for tunnel in map_read.tunnels:
         path = [where[tunnel.a], *map(tuple, bends.get((tunnel.a, tunnel.b), [])), where[tunnel.b]]
         points = [frame.point(x, y) for x, y in path]

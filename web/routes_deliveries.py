@@ -19,7 +19,7 @@ SHOWN = 300  # deliveries listed at most, newest first
 COURSE = adapter.STATUSES[: adapter.STATUSES.index("delivered") + 1]
 DONE_MESSAGES = {"loaded": "Marked loaded: the robot leaves for the destination.",
                  "received": "Marked received: the delivery is complete.",
-                 "cancel": "Cancelled."}
+                 "cancel": "Cancelled.", "submitted": "Delivery submitted."}
 
 
 def matches(delivery: DeliveryRead, words: list[str]) -> bool:
@@ -102,8 +102,7 @@ def _tracking_page(request, session, delivery: DeliveryRead, done=None, error=No
         s for s in COURSE if s not in reached and COURSE.index(s) > COURSE.index(delivery.status)
     ]
     confirmation = adapter.CONFIRMATIONS.get(delivery.status)
-    message = "Delivery submitted: it is queued for a robot." if done == "submitted" else (
-        DONE_MESSAGES.get(done or ""))
+    message = DONE_MESSAGES.get(done or "")
     return render(request, "delivery.html", code=status, title=f"Delivery #{delivery.id}",
                   delivery=delivery, robot=robot, ahead=ahead, confirmation=confirmation,
                   cancellable=delivery.status in adapter.CANCELLABLE, message=message,

@@ -56,7 +56,7 @@ def _live_data(map_read, drawn, robots, trips) -> dict:
     """What the map's script starts from: the frame, the beacons, the robots and their trips."""
     frame = drawn.frame
     return {
-        "frame": {"min_x": frame.min_x, "max_y": frame.max_y, "margin": map_svg.MARGIN_M},
+        "frame": {"min_x": frame.min_x, "max_y": frame.max_y, "margin": frame.margin},
         "nodes": {n.name: [n.x, n.y] for n in map_read.nodes},
         "robots": [r.model_dump(mode="json") for r in robots],
         "trips": {k: t.model_dump(mode="json") for k, t in trips.items()},

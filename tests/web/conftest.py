@@ -133,6 +133,7 @@ class LiveServer:
     app: object
     url: str
     key: str
+    password: str = PASSWORD  # ada's (admin) and bob's
 
     def robot(self, name: str, home: str) -> Robot:
         return add_robot(self.app, name, home, datetime.now(UTC))

@@ -66,8 +66,10 @@ async def test_the_map_draws_buildings_beacons_robots_and_closed_tunnels(pages):
     for label in ("Building 1", "Building 5", ">I1<", ">I2<"):
         assert label in page
     assert page.count('class="tunnel closed"') == 1 and "✕ closed" in page
-    # B1 is at (10, 0): x 10 - min x (-10) + margin 25, y max y (20) - 0 + margin 25
-    assert 'id="robot-1"' in page and 'transform="translate(45.0,45.0)"' in page
+    # B1 is at (10, 0); the maze spans x -10..10, y -10..20: a unit of 30/45 m, a margin of 5
+    margin = 5 * 30 / 45
+    x, y = round(10 + 10 + margin, 2), round(20 - 0 + margin, 2)
+    assert 'id="robot-1"' in page and f'transform="translate({x},{y})"' in page
 
 
 async def test_an_admin_closes_and_reopens_a_tunnel_from_the_map(pages):

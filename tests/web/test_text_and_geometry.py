@@ -29,16 +29,19 @@ def small_map() -> MapRead:
 
 def test_north_is_up_and_the_margin_surrounds_the_map():
     frame = map_svg.frame_of(small_map())
-    m = map_svg.MARGIN_M
-    assert frame.point(0, 0) == (m, 50 + m)  # the south-west corner is at the bottom left
-    assert frame.point(100, 50) == (100 + m, m)
-    assert frame.view_box == f"0 0 {100 + 2 * m:.1f} {50 + 2 * m:.1f}"
+    m = 5 * 100 / 45  # five units of the map's larger extent over 45
+    assert frame.margin == round(m, 3)
+    m = frame.margin
+    assert frame.point(0, 0) == (round(m, 2), round(50 + m, 2))  # south-west: bottom left
+    assert frame.point(100, 50) == (round(100 + m, 2), round(m, 2))
+    assert frame.view_box == f"0 0 {100 + 2 * m:.2f} {50 + 2 * m:.2f}"
 
 
 def test_a_bent_tunnel_passes_through_its_bends():
     drawn = map_svg.drawing(small_map(), {("A", "B"): [[100.0, 0.0]]})
-    m = map_svg.MARGIN_M
-    assert drawn.tunnels[0].points == f"{m},{50 + m} {100 + m},{50 + m} {100 + m},{m}"
+    m = drawn.frame.margin
+    low, high, right = round(50 + m, 2), round(m, 2), round(100 + m, 2)
+    assert drawn.tunnels[0].points == f"{round(m, 2)},{low} {right},{low} {right},{high}"
     assert not drawn.tunnels[0].open
 
 

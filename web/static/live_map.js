@@ -10,7 +10,7 @@
   const liveState = document.getElementById("live-state");
   const robots = new Map(data.robots.map((r) => [r.id, r]));
   const trips = new Map(Object.entries(data.trips));
-  const size = parseFloat(svg.getAttribute("font-size"));
+  const unit = parseFloat(svg.dataset.unit);
   let selected = null;
 
   // Control and bidirectional characters shown as code points, as the server's pages do.
@@ -38,10 +38,10 @@
     g.setAttribute("tabindex", "0");
     g.setAttribute("role", "button");
     const circle = document.createElementNS(SVG, "circle");
-    circle.setAttribute("r", (size * 0.9).toFixed(2));
+    circle.setAttribute("r", (unit * 1.1).toFixed(3));
     const label = document.createElementNS(SVG, "text");
     label.setAttribute("class", "robot-label");
-    label.setAttribute("y", (size * 0.35).toFixed(2));
+    label.setAttribute("y", (unit * 0.35).toFixed(3));
     label.setAttribute("text-anchor", "middle");
     label.textContent = visible(robot.name).slice(0, 3);
     const title = document.createElementNS(SVG, "title");

@@ -27,13 +27,3 @@ def test_demo_defaults_to_a_sqlite_file():
     args = hermes_cli.build_parser().parse_args(["demo"])
     assert args.db.endswith(".db") and args.port == 8000
 
-
-def test_demo_runs_serve_with_every_serve_option():
-    from web.cli import serve_args
-
-    parser = hermes_cli.build_parser()
-    demo = serve_args(parser.parse_args(["demo", "--port", "8123"]))
-    serve = parser.parse_args(["serve"])
-    assert set(vars(demo)) == set(vars(serve))  # a new serve option cannot be missed
-    assert demo.db == "hermes-demo.db" and demo.port == 8123
-    assert demo.load_dwell == demo.receipt_dwell == 5.0 and demo.stream_fanout is False

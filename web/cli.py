@@ -1,38 +1,43 @@
-"""`hermes demo`: the one-command demo, built from the parts that exist so far."""
+"""`hermes demo`: the one-command demo of the whole system on a fresh SQLite file."""
 
 from __future__ import annotations
 
 import argparse
 
+VIEW_URL = "http://127.0.0.1:8080/"
+
 
 def register(subparsers) -> None:
     """Adds `hermes demo` to the console script."""
     demo = subparsers.add_parser(
-        "demo", help="run the demo on a SQLite file (the dispatch server on the campus map)",
-        description="Runs the dispatch server on a SQLite file with the Carleton campus map and "
-                    "simulation dwell times, so deliveries can be submitted and robots can poll "
-                    "it at once. The simulated fleet, the web pages and the 3D view join the "
-                    "demo as those parts land (see the README).")
-    demo.add_argument("--db", default="hermes-demo.db", help="SQLite file (%(default)s)")
-    demo.add_argument("--host", default="127.0.0.1", help="address to listen on (%(default)s)")
-    demo.add_argument("--port", type=int, default=8000, help="port (%(default)s)")
+        "demo", help="run the demo: the dispatch server with its pages on the campus map",
+        description="Starts from a fresh SQLite file (replaced on every run) holding the "
+                    "Carleton campus map and a staff user whose sign-in is printed, serves the "
+                    "API and the staff pages (deliveries, fleet, live map), submits a delivery "
+                    "now and then, and prints each one's progress. Docks confirm loading and "
+                    "receipt by themselves after --dwell seconds. Ctrl-C stops it.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    demo.add_argument("--db", default="hermes-demo.db", help="the demo's SQLite file")
+    demo.add_argument("--host", default="127.0.0.1", help="address to listen on")
+    demo.add_argument("--port", type=int, default=8000, help="port (0: any free port)")
+    demo.add_argument("--every", type=_positive, default=20.0, metavar="S",
+                      help="seconds between two submitted deliveries")
+    demo.add_argument("--dwell", type=_positive, default=5.0, metavar="S",
+                      help="seconds a robot waits at a dock before loading or receipt is "
+                           "confirmed for it")
+    demo.add_argument("--seed", type=int, default=1, help="seed of the submitted deliveries")
+    demo.add_argument("--view-url", default=VIEW_URL, help="the 3D view the pages link to")
     demo.set_defaults(handler=_demo)
 
 
-def serve_args(args: argparse.Namespace) -> argparse.Namespace:
-    """The `hermes serve` arguments the demo runs with (parsed by serve's own parser, so every
-    option `serve` has gets its default)."""
-    import hermes_cli
-
-    return hermes_cli.build_parser().parse_args([
-        "serve", "--db", args.db, "--host", args.host, "--port", str(args.port),
-        "--load-dwell", "5", "--receipt-dwell", "5",
-    ])
+def _positive(text: str) -> float:
+    value = float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be more than 0, not {text}")
+    return value
 
 
 def _demo(args) -> int:
-    from server.cli import cmd_serve
+    from web.demo import run
 
-    print("Hermes demo: dispatch server on the campus map; OpenAPI docs at "
-          f"http://{args.host}:{args.port}/docs (Ctrl-C stops it)")
-    return cmd_serve(serve_args(args))
+    return run(args)

@@ -132,8 +132,10 @@ def _clock() -> str:
 
 
 def port_free(host: str, port: int) -> bool:
-    """Whether the address can be listened on now (port 0: always)."""
+    """Whether the address can be listened on now (port 0: always). Like uvicorn, the probe
+    reuses an address a closed server left waiting (TIME_WAIT), so a second demo may start."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             probe.bind((host, port))
         except OSError:

@@ -81,10 +81,12 @@ def drawing(map_read: MapRead, bends: dict[tuple[str, str], list[list[float]]]) 
     frame = frame_of(map_read)
     where = {n.name: (n.x, n.y) for n in map_read.nodes}
     result = MapDrawing(frame)
+    docked = {n.building for n in map_read.nodes if n.kind == "destination"}
     for node in map_read.nodes:
         x, y = frame.point(node.x, node.y)
         result.nodes.append({"name": node.name, "kind": node.kind, "building": node.building,
-                             "x": x, "y": y, "right": node.x > frame.min_x + frame.width / 2})
+                             "label": label_of(node, docked), "x": x, "y": y,
+                             "right": node.x > frame.min_x + frame.width / 2})
     for tunnel in map_read.tunnels:
         path = [where[tunnel.a], *map(tuple, bends.get((tunnel.a, tunnel.b), [])), where[tunnel.b]]
         points = [frame.point(x, y) for x, y in path]
@@ -93,6 +95,14 @@ def drawing(map_read: MapRead, bends: dict[tuple[str, str], list[list[float]]]) 
             " ".join(f"{x},{y}" for x, y in points), _middle(points),
         ))
     return result
+
+
+def label_of(node, docked_buildings: set[str | None]) -> str | None:
+    """A beacon's label: its building at the building's dock, else its own name; none for an
+    intersection named after a building whose dock is labelled already."""
+    if node.kind == "destination":
+        return node.building or node.name
+    return None if node.building in docked_buildings and node.building else node.name
 
 
 def _middle(points: list[tuple[float, float]]) -> tuple[float, float]:

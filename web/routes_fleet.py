@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Request
 
 from server.db import SessionDep
 from web import adapter, map_svg
@@ -33,7 +35,13 @@ def robot_page(robot_id: int, request: Request, user: UserDep, session: SessionD
 
 
 @router.get("/map")
-def live_map(request: Request, user: UserDep, session: SessionDep):
+def live_map(
+    request: Request,
+    user: UserDep,
+    session: SessionDep,
+    done: Annotated[str | None, Query()] = None,
+    tunnel: Annotated[int | None, Query()] = None,
+):
     """The tunnel network with the robots on it, moved live by the stream."""
     try:
         map_read = adapter.get_map(session)
@@ -44,7 +52,18 @@ def live_map(request: Request, user: UserDep, session: SessionDep):
     drawn = map_svg.drawing(map_read, adapter.tunnel_bends(session))
     placed = [(r, _placed(r, map_read, drawn.frame)) for r in robots]
     return render(request, "map.html", title="Live map", map=map_read, drawing=drawn,
-                  placed=placed, trips=trips, live=_live_data(map_read, drawn, robots, trips))
+                  placed=placed, trips=trips, live=_live_data(map_read, drawn, robots, trips),
+                  message=_tunnel_message(map_read, done, tunnel))
+
+
+def _tunnel_message(map_read, done: str | None, tunnel_id: int | None) -> str | None:
+    """What the map says after an administrator closed or reopened a tunnel."""
+    tunnel = next((t for t in map_read.tunnels if t.id == tunnel_id), None)
+    if tunnel is None or done not in ("close", "open"):
+        return None
+    if done == "close":
+        return f"Tunnel {tunnel.a} – {tunnel.b} closed: no route is planned through it."
+    return f"Tunnel {tunnel.a} – {tunnel.b} reopened."
 
 
 def _placed(robot, map_read, frame):
@@ -79,4 +98,4 @@ def tunnel_action(
     except adapter.DomainError as exc:
         return render(request, "error.html", code=exc.status, title="Not allowed",
                       message=exc.message)
-    return see_other(f"/map?done={action}&tunnel={tunnel_id}#tunnel-{tunnel_id}")
+    return see_other(f"/map?done={action}&tunnel={tunnel_id}")

@@ -22,8 +22,8 @@ CSRF = re.compile(r'name="csrf_token" value="([0-9a-f]+)"')
 class Demo:
     """A `hermes demo` process and the lines it has printed so far."""
 
-    def __init__(self, db: Path) -> None:
-        command = [sys.executable, "-m", "hermes_cli", "demo", "--db", str(db), "--port", "0",
+    def __init__(self, db: Path, port: int) -> None:
+        command = [sys.executable, "-m", "hermes_cli", "demo", "--db", str(db), "--port", str(port),
                    "--every", "0.5", "--dwell", "1"]
         self.process = subprocess.Popen(
             command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -66,11 +66,12 @@ def sign_in(client: httpx.Client, name: str, password: str) -> None:
 
 
 def test_the_demo_serves_the_pages_submits_deliveries_and_stops_on_ctrl_c(tmp_path):
-    db = tmp_path / "demo.db"
-    for _run in range(2):  # the second run starts from a fresh database again
-        demo = Demo(db)
+    db, port = tmp_path / "demo.db", 0
+    for _run in range(2):  # the second run, on the first one's port, starts afresh again
+        demo = Demo(db, port)
         try:
             base_url, name, password = demo.wait_for(SIGN_IN).groups()
+            port = int(base_url.rsplit(":", 1)[1])
             demo.wait_for(r"delivery #1 .+ → .+: queued")
             with httpx.Client(base_url=base_url, timeout=10) as browser:
                 sign_in(browser, name, password)

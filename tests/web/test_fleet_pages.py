@@ -78,6 +78,8 @@ async def test_an_admin_closes_and_reopens_a_tunnel_from_the_map(pages):
     path = f"/map/tunnels/{tunnel['id']}"
     closed = await pages.post_form(f"{path}/close", {}, page="/map")
     assert closed.status_code == 303
+    shown = (await pages.client.get(closed.headers["location"])).text
+    assert "Tunnel I1 – B1 closed: no route is planned through it." in shown
     assert not (await pages.client.get("/api/v1/map")).json()["tunnels"][1]["open"]
     assert "Reopen tunnel I1 – B1" in (await pages.client.get("/map")).text
     await pages.post_form(f"{path}/open", {}, page="/map")

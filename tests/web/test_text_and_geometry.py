@@ -54,3 +54,17 @@ def test_a_robot_is_at_its_pose_else_at_its_last_beacon():
     assert map_svg.robot_position(posed, small_map()) == (5.0, 6.0)
     assert map_svg.robot_position(robot.model_copy(update={"last_beacon": None}),
                                   small_map()) is None
+
+
+def test_each_building_is_labelled_once_at_its_dock():
+    nodes = [NodeRead(name="Loeb", kind="intersection", building="Loeb", x=0, y=0),
+             NodeRead(name="LoebDock", kind="destination", building="Loeb", x=0, y=-6),
+             NodeRead(name="Junction", kind="intersection", building=None, x=0, y=50)]
+    tunnels = [TunnelRead(id=1, a="Loeb", b="LoebDock", side_a="south", side_b="north",
+                          length_m=6, width_m=None, open=True),
+               TunnelRead(id=2, a="Loeb", b="Junction", side_a="north", side_b="south",
+                          length_m=50, width_m=None, open=True)]
+    campus = MapRead(id=1, name="c", revision=1, tunnel_width_m=3, buildings={"Loeb": "LoebDock"},
+                     nodes=nodes, tunnels=tunnels)
+    labels = {n["name"]: n["label"] for n in map_svg.drawing(campus, {}).nodes}
+    assert labels == {"Loeb": None, "LoebDock": "Loeb", "Junction": "Junction"}

@@ -149,6 +149,14 @@
     };
   }
 
+  function revealTunnel() {  // a tunnel picked on the map: its entry in the list, opened
+    if (!/^#tunnel-\d+$/.test(location.hash)) return;
+    document.getElementById("all-tunnels").open = true;
+    document.querySelector(location.hash).scrollIntoView({ block: "center" });
+  }
+  window.addEventListener("hashchange", revealTunnel);
+  revealTunnel();
+
   const hash = location.hash.match(/^#robot-(\d+)$/);
   if (hash) select(Number(hash[1]));
   connect();

@@ -18,7 +18,7 @@ from fastapi.templating import Jinja2Templates
 from server.db import SessionDep
 from server.schemas import Principal
 from web import adapter, csrf
-from web.text import user_text, visible
+from web.text import event_value, user_text, visible
 
 HERE = Path(__file__).resolve().parent
 VIEW3D_URL = "http://127.0.0.1:8080/"  # `hermes view`'s default address
@@ -33,6 +33,7 @@ SECURITY_HEADERS = {
 templates = Jinja2Templates(directory=str(HERE / "templates"))
 templates.env.filters["user"] = user_text
 templates.env.filters["visible"] = visible
+templates.env.filters["event_value"] = event_value
 templates.env.globals["csrf_field"] = csrf.FIELD
 
 

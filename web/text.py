@@ -29,3 +29,14 @@ def user_text(text: object) -> Markup:
     if text is None or text == "":
         return Markup("")
     return Markup("<bdi>{}</bdi>").format(escape(visible(text)))
+
+
+def event_value(value: object) -> str:
+    """A value of an event's data as a person reads it: lists joined, yes/no, pairs."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, list):
+        return " → ".join(map(event_value, value))
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {event_value(v)}" for k, v in value.items())
+    return str(value)

@@ -113,7 +113,8 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     margin = 5 * 30 / 45  # the maze spans x -10..10, y -10..20; I1 is at (0, 0)
     at_i1 = f"translate({0 + 10 + margin:.2f},{20 - 0 + margin:.2f})"
     assert marker.get_attribute("transform") == at_i1 != at_home
-    marker.click()
+    marker.focus()
+    page.keyboard.press("Enter")  # the markers answer the keyboard as buttons do
     detail = page.locator("#robot-detail")
     assert "I1 → B2" in detail.inner_text()  # the leg's route, from the trip's stream message
     assert page.locator("#route-line").get_attribute("points") != ""
@@ -127,6 +128,16 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     assert page.locator("#delivery-status").inner_text() == "delivering"
     page.screenshot(path=shots / "tracking-loaded.png", full_page=True)
     assert [d["status"] for d in api_deliveries(live_server)] == ["delivering"]
+
+    mind = {"layer": "navigating", "intentions": ["+!deliver(B4)", "+!follow_wall(right)"],
+            "beliefs": ["navigationInstruction(forward)", "leg(delivery, B4)", "battery(0.9)"]}
+    robot_call(live_server, robot, "state", {"layer": "wall_following", "battery": 0.88,
+                                             "docked": False, "last_beacon": "I1", "mind": mind})
+    page.goto("/fleet/1")
+    assert page.get_by_text("+!deliver(B4)").is_visible()
+    page.screenshot(path=shots / "robot-page.png", full_page=True)
+    page.goto("/fleet")
+    page.screenshot(path=shots / "fleet.png", full_page=True)
 
 
 def test_a_form_with_bad_input_shows_its_errors_and_creates_nothing(page, live_server, shots):
@@ -162,3 +173,25 @@ def test_the_pages_fit_a_phone(browser, live_server, shots):
             tab.screenshot(path=shots / f"{name}.png", full_page=True)
     finally:
         context.close()
+
+
+def test_the_pages_work_without_javascript(browser, live_server, shots):
+    context = browser.new_context(base_url=live_server.url, java_script_enabled=False)
+    tab = context.new_page()
+    try:
+        sign_in(tab, live_server)
+        tab.goto("/deliveries/new")
+        tab.get_by_label("Sender").fill("Mail room")
+        tab.get_by_label("Recipient").fill("Registrar")
+        tab.get_by_label("Pickup building").select_option("Building 1")
+        tab.get_by_label("Destination building").select_option("Building 5")
+        tab.get_by_role("button", name="Submit delivery").click()
+        tab.wait_for_url("**/deliveries/*?done=submitted")
+        tab.get_by_role("button", name="Cancel delivery").click()
+        tab.get_by_text("Cancelled.").wait_for()
+        tab.goto("/map")
+        assert tab.get_by_text("Live updates need JavaScript").is_visible()
+        tab.screenshot(path=shots / "map-without-javascript.png", full_page=True)
+    finally:
+        context.close()
+    assert [d["status"] for d in api_deliveries(live_server)] == ["cancelled"]

@@ -36,7 +36,7 @@ async def test_a_robots_page_shows_its_mind_and_its_recent_events(pages):
     assert "navigationInstruction(l_turn)" in page and "<dd><bdi>navigating</bdi></dd>" in page
     events = page[page.index("Recent events"):]
     assert events.index("robot bumped") < events.index("state")  # newest first
-    assert "detail: <bdi>left</bdi>" in events
+    assert "detail: <bdi>left</bdi>" in events and "docked: <bdi>no</bdi>" in events
 
 
 async def test_a_robot_without_a_mind_report_says_so(pages):

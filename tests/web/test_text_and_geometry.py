@@ -5,7 +5,7 @@ from __future__ import annotations
 from server.protocol import Pose
 from server.schemas import MapRead, NodeRead, RobotRead, TunnelRead
 from web import map_svg
-from web.text import user_text, visible
+from web.text import event_value, user_text, visible
 
 
 def test_hidden_characters_become_code_points():
@@ -68,3 +68,9 @@ def test_each_building_is_labelled_once_at_its_dock():
                      nodes=nodes, tunnels=tunnels)
     labels = {n["name"]: n["label"] for n in map_svg.drawing(campus, {}).nodes}
     assert labels == {"Loeb": None, "LoebDock": "Loeb", "Junction": "Junction"}
+
+
+def test_event_values_read_as_words():
+    assert event_value(["B2", "I1", "B4"]) == "B2 → I1 → B4"
+    assert event_value(True) == "yes" and event_value(0.5) == "0.5"
+    assert event_value({"x": 1.0, "y": 2.0}) == "x 1.0, y 2.0"

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-VIEW_URL = "http://127.0.0.1:8080/"
-
 
 def register(subparsers) -> None:
     """Adds `hermes demo` to the console script."""
@@ -15,18 +13,20 @@ def register(subparsers) -> None:
                     "Carleton campus map and a staff user whose sign-in is printed, serves the "
                     "API and the staff pages (deliveries, fleet, live map), submits a delivery "
                     "now and then, and prints each one's progress. Docks confirm loading and "
-                    "receipt by themselves after --dwell seconds. Ctrl-C stops it.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    demo.add_argument("--db", default="hermes-demo.db", help="the demo's SQLite file")
-    demo.add_argument("--host", default="127.0.0.1", help="address to listen on")
-    demo.add_argument("--port", type=int, default=8000, help="port (0: any free port)")
+                    "receipt by themselves after --dwell seconds. Ctrl-C stops it.")
+    demo.add_argument("--db", default="hermes-demo.db", help="the demo's SQLite file (%(default)s)")
+    demo.add_argument("--host", default="127.0.0.1", help="address to listen on (%(default)s)")
+    demo.add_argument("--port", type=int, default=8000, help="port (%(default)s; 0: any free port)")
     demo.add_argument("--every", type=_positive, default=20.0, metavar="S",
-                      help="seconds between two submitted deliveries")
+                      help="seconds between two submitted deliveries (%(default)s)")
     demo.add_argument("--dwell", type=_positive, default=5.0, metavar="S",
                       help="seconds a robot waits at a dock before loading or receipt is "
-                           "confirmed for it")
-    demo.add_argument("--seed", type=int, default=1, help="seed of the submitted deliveries")
-    demo.add_argument("--view-url", default=VIEW_URL, help="the 3D view the pages link to")
+                           "confirmed for it (%(default)s)")
+    demo.add_argument("--seed", type=int, default=1,
+                      help="seed of the submitted deliveries (%(default)s)")
+    demo.add_argument("--view-url", metavar="URL",
+                      help="the 3D view the pages link to (default: $HERMES_VIEW_URL, else "
+                           "`hermes view`'s own address, http://127.0.0.1:8080/)")
     demo.set_defaults(handler=_demo)
 
 

@@ -206,7 +206,7 @@ def run(args) -> int:
     settings = Settings(database_url=setup.url, load_dwell_s=args.dwell,
                         receipt_dwell_s=args.dwell)
     app = create_app(settings)
-    app.state.view3d_url = args.view_url
+    args.view_url = app.state.view3d_url = args.view_url or app.state.view3d_url
     config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning",
                             timeout_graceful_shutdown=3)
     server = uvicorn.Server(config)

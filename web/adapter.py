@@ -17,6 +17,7 @@ from server.deps import SESSION_COOKIE
 from server.models import Event, Trip
 from server.routes.common import sweep_on_read
 from server.routes.maps import get_map as map_route
+from server.routes.session import set_session_cookie as session_cookie
 from server.schemas import (
     DeliveryCreate,
     DeliveryRead,
@@ -77,15 +78,7 @@ def sign_in(request: Request, session: Session, name: str, password: str) -> str
 
 def set_session_cookie(request: Request, response: Response, token: str) -> None:
     """Sets the session cookie as the API's `POST /session` does."""
-    settings = request.app.state.settings
-    response.set_cookie(
-        SESSION_COOKIE,
-        token,
-        httponly=True,
-        samesite="lax",
-        secure=settings.cookie_secure,
-        max_age=int(settings.session_ttl_s),
-    )
+    session_cookie(response, token, request.app.state.settings)
 
 
 def sign_out(request: Request, session: Session, response: Response) -> None:

@@ -9,6 +9,7 @@ from server.deps import SESSION_COOKIE, NowDep, SettingsDep, StaffDep
 from server.routes.common import ERRORS
 from server.schemas import Login, Principal
 from server.services import staff
+from server.settings import Settings
 
 router = APIRouter(tags=["session"], responses=ERRORS)
 
@@ -25,6 +26,12 @@ def sign_in(
         now=now,
         ttl_s=settings.session_ttl_s,
     )
+    set_session_cookie(response, token, settings)
+    return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
+
+
+def set_session_cookie(response: Response, token: str, settings: Settings) -> None:
+    """Sets the session cookie (for the API's sign-in and the pages' alike)."""
     response.set_cookie(
         SESSION_COOKIE,
         token,
@@ -33,7 +40,6 @@ def sign_in(
         secure=settings.cookie_secure,
         max_age=int(settings.session_ttl_s),
     )
-    return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
 
 
 @router.get("/session", response_model=Principal)

@@ -35,12 +35,8 @@ class DemoSetup:
 
 def fresh_database(path: Path, *, now: datetime) -> DemoSetup:
     """Replaces the demo's SQLite file with a migrated one holding the map, a user and a key."""
-    import json
-
     from server.db import make_engine, make_session_factory
     from server.migrate import upgrade
-    from server.services import maps, staff
-    from sim.tunnel_map import shipped_map_path
 
     for stale in (path, path.with_name(path.name + "-wal"), path.with_name(path.name + "-shm")):
         stale.unlink(missing_ok=True)
@@ -49,16 +45,25 @@ def fresh_database(path: Path, *, now: datetime) -> DemoSetup:
     engine = make_engine(url, pool_size=1)
     try:
         with make_session_factory(engine)() as session:
-            data = json.loads(shipped_map_path(DEMO_MAP).read_text())
-            maps.import_map(session=session, data=data, now=now, source=f"{DEMO_MAP}.json")
-            _, password = staff.create_user(
-                session=session, name="demo", password=None, admin=True, now=now
-            )
-            _, key = staff.create_api_key(session=session, name="demo-traffic", admin=False,
-                                          now=now)
+            password, key = _seed(session, now)
     finally:
         engine.dispose()
     return DemoSetup(url, "demo", password, key)
+
+
+def _seed(session, now: datetime) -> tuple[str, str]:
+    """The campus map, the staff user `demo` (an admin) and the traffic's API key."""
+    import json
+
+    from server.services import maps, staff
+    from sim.tunnel_map import shipped_map_path
+
+    data = json.loads(shipped_map_path(DEMO_MAP).read_text())
+    maps.import_map(session=session, data=data, now=now, source=f"{DEMO_MAP}.json")
+    _, password = staff.create_user(session=session, name="demo", password=None, admin=True,
+                                    now=now)
+    _, key = staff.create_api_key(session=session, name="demo-traffic", admin=False, now=now)
+    return password, key
 
 
 def start_fleet_and_viewer(base_url: str, *, seed: int, view_url: str) -> list[Callable[[], None]]:
@@ -191,11 +196,6 @@ def run(args) -> int:
     """Runs the demo until Ctrl-C; the exit status."""
     import sys
 
-    import uvicorn
-
-    from server.app import create_app
-    from server.settings import Settings
-
     if not port_free(args.host, args.port):
         print(f"hermes demo: {args.host}:{args.port} is in use (another demo or server?); "
               "choose another port with --port", file=sys.stderr)
@@ -203,18 +203,11 @@ def run(args) -> int:
     setup = fresh_database(Path(args.db), now=datetime.now(UTC))
     print(f"fresh demo database {args.db} with the {DEMO_MAP!r} map and the staff user "
           f"{setup.user!r}", flush=True)
-    settings = Settings(database_url=setup.url, load_dwell_s=args.dwell,
-                        receipt_dwell_s=args.dwell)
-    app = create_app(settings)
-    args.view_url = app.state.view3d_url = args.view_url or app.state.view3d_url
-    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning",
-                            timeout_graceful_shutdown=3)
-    server = uvicorn.Server(config)
-    demo = DemoRun(args, setup, server)
+    demo = DemoRun(args, setup, _server(args, setup))
     watcher = threading.Thread(target=demo.when_listening, daemon=True)
     watcher.start()
     try:
-        server.run()
+        demo.server.run()
     except KeyboardInterrupt:  # uvicorn raises Ctrl-C again once it has shut down
         pass
     finally:
@@ -222,3 +215,19 @@ def run(args) -> int:
         demo.stop()
     print(f"demo stopped; its database stays in {args.db} until the next `hermes demo`")
     return 0
+
+
+def _server(args, setup: DemoSetup):
+    """The uvicorn server of the app on the demo's database (docks confirm by themselves)."""
+    import uvicorn
+
+    from server.app import create_app
+    from server.settings import Settings
+
+    settings = Settings(database_url=setup.url, load_dwell_s=args.dwell,
+                        receipt_dwell_s=args.dwell)
+    app = create_app(settings)
+    args.view_url = app.state.view3d_url = args.view_url or app.state.view3d_url
+    config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning",
+                            timeout_graceful_shutdown=3)
+    return uvicorn.Server(config)

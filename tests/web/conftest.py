@@ -5,16 +5,19 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import threading
 import time
 from collections.abc import AsyncIterator, Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
+from pathlib import Path
 
 import httpx
 import pytest
 
 from server.app import create_app
+from server.db import make_engine, make_session_factory
 from server.migrate import upgrade
 from server.services import maps, robots, staff
 from server.settings import Settings
@@ -49,14 +52,13 @@ class Robot:
         return {"Authorization": f"Bearer {self.token}"}
 
 
-def prepare(app, now: datetime) -> str:
+def prepare(session, now: datetime) -> str:
     """Imports the test maze, creates the staff (ada, admin; bob) and an API key; the key."""
     data = json.loads(shipped_map_path("test-maze").read_text())
-    with app.state.session_factory() as session:
-        maps.import_map(session=session, data=data, now=now, source="test-maze.json")
-        staff.create_user(session=session, name="ada", password=PASSWORD, admin=True, now=now)
-        staff.create_user(session=session, name="bob", password=PASSWORD, admin=False, now=now)
-        return staff.create_api_key(session=session, name="tests", admin=True, now=now)[1]
+    maps.import_map(session=session, data=data, now=now, source="test-maze.json")
+    staff.create_user(session=session, name="ada", password=PASSWORD, admin=True, now=now)
+    staff.create_user(session=session, name="bob", password=PASSWORD, admin=False, now=now)
+    return staff.create_api_key(session=session, name="tests", admin=True, now=now)[1]
 
 
 def add_robot(app, name: str, home: str, now: datetime) -> Robot:
@@ -105,22 +107,36 @@ class Pages:
         return answer.json()
 
 
-@pytest.fixture
-def database(tmp_path) -> str:
-    """A fresh, migrated SQLite file."""
-    url = f"sqlite:///{tmp_path / 'hermes.db'}"
+@pytest.fixture(scope="session")
+def template(tmp_path_factory) -> tuple[Path, str]:
+    """A SQLite file migrated and prepared once (the map, the staff, the key); and the key."""
+    path = tmp_path_factory.mktemp("web-template") / "hermes.db"
+    url = f"sqlite:///{path}"
     upgrade(url)
-    return url
+    engine = make_engine(url, pool_size=1)
+    try:
+        with make_session_factory(engine)() as session:
+            key = prepare(session, Clock()())
+    finally:
+        engine.dispose()
+    return path, key
+
+
+@pytest.fixture
+def database(template, tmp_path) -> tuple[str, str]:
+    """A fresh copy of the prepared SQLite file for one test: its URL and its API key."""
+    path = tmp_path / "hermes.db"
+    shutil.copyfile(template[0], path)
+    return f"sqlite:///{path}", template[1]
 
 
 @pytest.fixture
 async def pages(database) -> AsyncIterator[Pages]:
     """The real app with the test maze and its staff, and a client with a cookie jar."""
-    clock = Clock()
-    settings = Settings(database_url=database, background_sweep=False, db_pool_size=5)
+    (url, key), clock = database, Clock()
+    settings = Settings(database_url=url, background_sweep=False, db_pool_size=5)
     app = create_app(settings, clock=clock)
     async with app.router.lifespan_context(app):
-        key = prepare(app, clock())
         transport = httpx.ASGITransport(app=app)
         async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
             yield Pages(app, client, clock, key)
@@ -144,7 +160,8 @@ def live_server(database) -> Iterator[LiveServer]:
     """`hermes serve` as a test runs it: uvicorn on 127.0.0.1, on a port the system picks."""
     import uvicorn
 
-    app = create_app(Settings(database_url=database, db_pool_size=5))
+    url, key = database
+    app = create_app(Settings(database_url=url, db_pool_size=5))
     config = uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning",
                             timeout_graceful_shutdown=2)
     server = uvicorn.Server(config)
@@ -155,7 +172,6 @@ def live_server(database) -> Iterator[LiveServer]:
         assert time.monotonic() < deadline and thread.is_alive(), "the server did not start"
         time.sleep(0.02)
     port = server.servers[0].sockets[0].getsockname()[1]
-    key = prepare(app, datetime.now(UTC))
     try:
         yield LiveServer(app, f"http://127.0.0.1:{port}", key)
     finally:

@@ -195,3 +195,18 @@ def test_the_pages_work_without_javascript(browser, live_server, shots):
     finally:
         context.close()
     assert [d["status"] for d in api_deliveries(live_server)] == ["cancelled"]
+
+
+def test_an_admin_closes_a_tunnel_picked_on_the_map(page, live_server, shots):
+    sign_in(page, live_server)
+    page.goto("/map")
+    # I1 – B1 on the drawing: a straight line's box has no height, which Playwright counts as
+    # hidden, so the click goes to the middle of the line without that check
+    page.locator("#tunnel-line-2").click(force=True)
+    close = page.get_by_role("button", name="Close tunnel I1 – B1")
+    assert close.is_visible()  # its entry, opened and shown by the map's script
+    close.click()
+    page.get_by_text("Tunnel I1 – B1 closed").wait_for()
+    assert "closed" in page.locator("#tunnel-line-2").get_attribute("class")
+    assert page.get_by_role("button", name="Reopen tunnel I1 – B1").first.is_visible()
+    page.screenshot(path=shots / "map-tunnel-closed.png", full_page=True)

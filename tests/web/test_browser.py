@@ -120,9 +120,11 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     assert page.locator("#route-line").get_attribute("points") != ""
     page.screenshot(path=shots / "live-map.png", full_page=True)
 
+    page.goto(f"/deliveries/{delivery_id}")  # open while the robot docks: the page follows
+    page.locator("body[data-live=on]").wait_for()
+    assert page.locator("#delivery-status").inner_text() == "picking up"
     robot_call(live_server, robot, "beacon", {"beacon": "B2"})
     robot_call(live_server, robot, "events", {"type": "docked", "node": "B2", "detail": ""})
-    page.goto(f"/deliveries/{delivery_id}")
     page.get_by_role("button", name="Confirm loaded (mail is aboard)").click()
     page.get_by_text("Marked loaded").wait_for()
     assert page.locator("#delivery-status").inner_text() == "delivering"
@@ -137,6 +139,11 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     assert page.get_by_text("+!deliver(B4)").is_visible()
     page.screenshot(path=shots / "robot-page.png", full_page=True)
     page.goto("/fleet")
+    page.locator("body[data-live=on]").wait_for()
+    robot_call(live_server, robot, "state", {"layer": "docking", "battery": 0.5,
+                                             "docked": False, "last_beacon": "I2"})
+    page.locator('tr[data-robot-id="1"] [data-field="battery"]', has_text="50 %").wait_for()
+    assert page.locator('tr[data-robot-id="1"] [data-field="layer"]').inner_text() == "docking"
     page.screenshot(path=shots / "fleet.png", full_page=True)
 
 

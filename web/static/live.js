@@ -23,6 +23,7 @@
 
   const types = fleet ? "robot" : "delivery";
   const stream = new EventSource("/api/v1/stream?types=" + types);
+  stream.addEventListener("hello", () => { document.body.dataset.live = "on"; });
   document.addEventListener("submit", () => stream.close());  // this page's own form goes on
   if (fleet) stream.addEventListener("robot", (e) => updateRobot(JSON.parse(e.data)));
   if (tracked) stream.addEventListener("delivery", (e) => {

@@ -129,6 +129,7 @@
   function connect() {
     const stream = new EventSource("/api/v1/stream?types=robot,trip");
     stream.addEventListener("hello", () => {
+      document.body.dataset.live = "on";
       liveState.textContent = "Live: following the fleet";
       liveState.className = "live-state on";
     });

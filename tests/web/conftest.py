@@ -4,6 +4,7 @@ an httpx client speaking to it (signed in through the sign-in form), and a live 
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 import threading
@@ -111,15 +112,7 @@ class Pages:
 def template(tmp_path_factory) -> tuple[Path, str]:
     """A SQLite file migrated and prepared once (the map, the staff, the key); and the key."""
     path = tmp_path_factory.mktemp("web-template") / "hermes.db"
-    url = f"sqlite:///{path}"
-    upgrade(url)
-    engine = make_engine(url, pool_size=1)
-    try:
-        with make_session_factory(engine)() as session:
-            key = prepare(session, Clock()())
-    finally:
-        engine.dispose()
-    return path, key
+    return path, _prepared(f"sqlite:///{path}")
 
 
 @pytest.fixture
@@ -131,8 +124,50 @@ def database(template, tmp_path) -> tuple[str, str]:
 
 
 @pytest.fixture
+def pg_database() -> Iterator[tuple[str, str]]:
+    """A fresh PostgreSQL database on the test server, migrated and prepared: URL and key."""
+    import uuid
+
+    import psycopg
+
+    admin = os.environ.get("HERMES_TEST_PG", "postgresql://postgres@127.0.0.1:5432/postgres")
+    name = f"hermes_web_{uuid.uuid4().hex[:10]}"
+    with psycopg.connect(admin, autocommit=True) as connection:
+        connection.execute(f'CREATE DATABASE "{name}"')
+    url = admin.rsplit("/", 1)[0].replace("postgresql://", "postgresql+psycopg://") + "/" + name
+    try:
+        yield url, _prepared(url)
+    finally:
+        with psycopg.connect(admin, autocommit=True) as connection:
+            connection.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+
+
+def _prepared(url: str) -> str:
+    """Migrates the database and prepares it (the map, the staff, the key); the key."""
+    upgrade(url)
+    engine = make_engine(url, pool_size=1)
+    try:
+        with make_session_factory(engine)() as session:
+            return prepare(session, Clock()())
+    finally:
+        engine.dispose()
+
+
+@pytest.fixture
 async def pages(database) -> AsyncIterator[Pages]:
     """The real app with the test maze and its staff, and a client with a cookie jar."""
+    async for client in _pages(database):
+        yield client
+
+
+@pytest.fixture
+async def pg_pages(pg_database) -> AsyncIterator[Pages]:
+    """The same on PostgreSQL."""
+    async for client in _pages(pg_database):
+        yield client
+
+
+async def _pages(database: tuple[str, str]) -> AsyncIterator[Pages]:
     (url, key), clock = database, Clock()
     settings = Settings(database_url=url, background_sweep=False, db_pool_size=5)
     app = create_app(settings, clock=clock)

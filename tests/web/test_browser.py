@@ -137,6 +137,12 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
                                              "docked": False, "last_beacon": "I1", "mind": mind})
     page.goto("/fleet/1")
     assert page.get_by_text("+!deliver(B4)").is_visible()
+    page.locator("body[data-live=on]").wait_for()
+    docking = {**mind, "layer": "docking", "intentions": ["+!dock(B4)", "+!deliver(B4)"]}
+    robot_call(live_server, robot, "state", {"layer": "docking", "battery": 0.87,
+                                             "docked": False, "last_beacon": "I2",
+                                             "mind": docking})
+    page.get_by_text("+!dock(B4)").wait_for()  # the mind as its latest report has it
     page.screenshot(path=shots / "robot-page.png", full_page=True)
     page.goto("/fleet")
     page.locator("body[data-live=on]").wait_for()

@@ -1,14 +1,15 @@
-// Live updates of the fleet table and a delivery's tracking page, from /api/v1/stream.
+// Live updates from /api/v1/stream: the fleet table, a delivery's tracking page, a robot's page.
 "use strict";
 (function () {
   const fleet = document.querySelector("[data-live-fleet]");
   const tracked = document.querySelector("[data-live-delivery]");
-  if (!fleet && !tracked) return;
+  const robotPage = document.querySelector("[data-live-robot]");
+  if (!fleet && !tracked && !robotPage) return;
   const HIDDEN = /[\u0000-\u001f\u007f-\u009f\u00ad\u061c\u200b-\u200f\u2028-\u202e\u2060-\u206f\ufeff]/g;
   const visible = (text) => String(text ?? "").replace(HIDDEN,
     (ch) => "⟨U+" + ch.charCodeAt(0).toString(16).toUpperCase().padStart(4, "0") + "⟩");
 
-  function updateRobot(robot) {
+  function updateRow(robot) {
     const tr = fleet.querySelector(`tr[data-robot-id="${robot.id}"]`);
     if (!tr) return;
     const set = (field, text) => { const td = tr.querySelector(`[data-field="${field}"]`); if (td) td.textContent = text; };
@@ -21,16 +22,35 @@
     if (robot.last_seen_at) set("last_seen_at", robot.last_seen_at.slice(11, 19) + " UTC");
   }
 
-  const types = fleet ? "robot" : "delivery";
-  const stream = new EventSource("/api/v1/stream?types=" + types);
-  stream.addEventListener("hello", () => { document.body.dataset.live = "on"; });
-  document.addEventListener("submit", () => stream.close());  // this page's own form goes on
-  if (fleet) stream.addEventListener("robot", (e) => updateRobot(JSON.parse(e.data)));
-  if (tracked) stream.addEventListener("delivery", (e) => {
-    const delivery = JSON.parse(e.data);
+  // A robot's page is drawn again from the server (its mind and events are not in the stream),
+  // at most once every two seconds.
+  let refreshing = null;
+  function refreshRobot() {
+    if (refreshing) return;
+    refreshing = setTimeout(async () => {
+      const answer = await fetch(location.pathname, { headers: { Accept: "text/html" } });
+      const page = new DOMParser().parseFromString(await answer.text(), "text/html");
+      const fresh = page.getElementById("robot-live");
+      if (answer.ok && fresh) robotPage.replaceChildren(...fresh.childNodes);
+      refreshing = null;
+    }, 2000);
+  }
+
+  function onRobot(robot) {
+    if (fleet) updateRow(robot);
+    if (robotPage && String(robot.id) === robotPage.dataset.liveRobot) refreshRobot();
+  }
+
+  function onDelivery(delivery) {
     if (String(delivery.id) === tracked.dataset.liveDelivery && delivery.status !== tracked.dataset.status) {
       stream.close();
       location.replace("/deliveries/" + delivery.id);  // the new step, its actions and its robot
     }
-  });
+  }
+
+  const stream = new EventSource("/api/v1/stream?types=" + (tracked ? "delivery" : "robot"));
+  stream.addEventListener("hello", () => { document.body.dataset.live = "on"; });
+  document.addEventListener("submit", () => stream.close());  // this page's own form goes on
+  if (fleet || robotPage) stream.addEventListener("robot", (e) => onRobot(JSON.parse(e.data)));
+  if (tracked) stream.addEventListener("delivery", (e) => onDelivery(JSON.parse(e.data)));
 })();

@@ -104,8 +104,9 @@ class Traffic:
         if not self.buildings:
             self.buildings = sorted(self.client.get("/api/v1/map").json()["buildings"])
         pickup, destination = self.rng.sample(self.buildings, 2)
-        body = {"sender": self.rng.choice(PEOPLE), "recipient": self.rng.choice(PEOPLE),
-                "pickup": pickup, "destination": destination,
+        sender, recipient = self.rng.sample(PEOPLE, 2)
+        body = {"sender": sender, "recipient": recipient, "pickup": pickup,
+                "destination": destination,
                 "priority": "urgent" if self.rng.random() < 0.2 else "normal",
                 "note": self.rng.choice(NOTES)}
         answer = self.client.post("/api/v1/deliveries", json=body)

@@ -101,18 +101,29 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     page.get_by_label("Search").fill("lovelace")
     page.get_by_role("button", name="Filter").click()
     assert page.get_by_role("link", name=f"#{delivery_id}").is_visible()
+    page.locator("body[data-live=on]").wait_for()
+    robot_call(live_server, robot, "request_trip", {})
+    robot_call(live_server, robot, "beacon", {"beacon": "I1"})  # on its way to the pickup
+    row = page.locator(f'tr[data-delivery-id="{delivery_id}"] [data-field="status"]')
+    page.locator(f'tr[data-delivery-id="{delivery_id}"] .status-picking_up').wait_for()
+    assert row.inner_text() == "picking up"
+    other = {"sender": "Registrar", "recipient": "Bursary", "pickup": "Building 3",
+             "destination": "Building 5"}
+    answer = httpx.post(f"{live_server.url}/api/v1/deliveries", json=other, timeout=10,
+                        headers={"Authorization": f"Bearer {live_server.key}"})
+    assert answer.status_code == 201, answer.text
+    page.get_by_text("1 more changed or new").wait_for()  # not in this search's list
     page.screenshot(path=shots / "deliveries-search.png", full_page=True)
 
     page.goto("/map")
     page.get_by_text("Live: following the fleet").wait_for()
     marker = page.locator("#robot-1")
-    at_home = marker.get_attribute("transform")
-    robot_call(live_server, robot, "request_trip", {})
-    robot_call(live_server, robot, "beacon", {"beacon": "I1"})
-    page.locator('#robot-1[data-beacon="I1"]').wait_for()
-    margin = 5 * 30 / 45  # the maze spans x -10..10, y -10..20; I1 is at (0, 0)
-    at_i1 = f"translate({0 + 10 + margin:.2f},{20 - 0 + margin:.2f})"
-    assert marker.get_attribute("transform") == at_i1 != at_home
+    at_i1 = marker.get_attribute("transform")
+    robot_call(live_server, robot, "beacon", {"beacon": "B2"})
+    page.locator('#robot-1[data-beacon="B2"]').wait_for()
+    margin = 5 * 30 / 45  # the maze spans x -10..10, y -10..20; B2 is at (0, -10)
+    at_b2 = f"translate({0 + 10 + margin:.2f},{20 + 10 + margin:.2f})"
+    assert marker.get_attribute("transform") == at_b2 != at_i1
     marker.focus()
     page.keyboard.press("Enter")  # the markers answer the keyboard as buttons do
     detail = page.locator("#robot-detail")
@@ -123,13 +134,12 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     page.goto(f"/deliveries/{delivery_id}")  # open while the robot docks: the page follows
     page.locator("body[data-live=on]").wait_for()
     assert page.locator("#delivery-status").inner_text() == "picking up"
-    robot_call(live_server, robot, "beacon", {"beacon": "B2"})
     robot_call(live_server, robot, "events", {"type": "docked", "node": "B2", "detail": ""})
     page.get_by_role("button", name="Confirm loaded (mail is aboard)").click()
     page.get_by_text("Marked loaded").wait_for()
     assert page.locator("#delivery-status").inner_text() == "delivering"
     page.screenshot(path=shots / "tracking-loaded.png", full_page=True)
-    assert [d["status"] for d in api_deliveries(live_server)] == ["delivering"]
+    assert [d["status"] for d in api_deliveries(live_server)] == ["queued", "delivering"]
 
     mind = {"layer": "navigating", "intentions": ["+!deliver(B4)", "+!follow_wall(right)"],
             "beliefs": ["navigationInstruction(forward)", "leg(delivery, B4)", "battery(0.9)"]}

@@ -4,7 +4,8 @@
   const fleet = document.querySelector("[data-live-fleet]");
   const tracked = document.querySelector("[data-live-delivery]");
   const robotPage = document.querySelector("[data-live-robot]");
-  if (!fleet && !tracked && !robotPage) return;
+  const listed = document.querySelector("[data-live-deliveries]");
+  if (!fleet && !tracked && !robotPage && !listed) return;
   const HIDDEN = /[\u0000-\u001f\u007f-\u009f\u00ad\u061c\u200b-\u200f\u2028-\u202e\u2060-\u206f\ufeff]/g;
   const visible = (text) => String(text ?? "").replace(HIDDEN,
     (ch) => "⟨U+" + ch.charCodeAt(0).toString(16).toUpperCase().padStart(4, "0") + "⟩");
@@ -41,16 +42,35 @@
     if (robotPage && String(robot.id) === robotPage.dataset.liveRobot) refreshRobot();
   }
 
+  const unseen = new Set();
+  function updateListed(delivery) {
+    const badge = listed.querySelector(`tr[data-delivery-id="${delivery.id}"] [data-field="status"]`);
+    if (badge) {
+      badge.textContent = delivery.status.replaceAll("_", " ");
+      badge.className = `status status-${delivery.status}`;
+      return;
+    }
+    unseen.add(delivery.id);
+    const notice = document.getElementById("new-deliveries");
+    notice.replaceChildren(`${unseen.size} more changed or new; `);
+    const link = document.createElement("a");
+    link.href = location.pathname + location.search;
+    link.textContent = "show them";
+    notice.append(link);
+    notice.hidden = false;
+  }
+
   function onDelivery(delivery) {
+    if (listed) { updateListed(delivery); return; }
     if (String(delivery.id) === tracked.dataset.liveDelivery && delivery.status !== tracked.dataset.status) {
       stream.close();
       location.replace("/deliveries/" + delivery.id);  // the new step, its actions and its robot
     }
   }
 
-  const stream = new EventSource("/api/v1/stream?types=" + (tracked ? "delivery" : "robot"));
+  const stream = new EventSource("/api/v1/stream?types=" + (tracked || listed ? "delivery" : "robot"));
   stream.addEventListener("hello", () => { document.body.dataset.live = "on"; });
   document.addEventListener("submit", () => stream.close());  // this page's own form goes on
   if (fleet || robotPage) stream.addEventListener("robot", (e) => onRobot(JSON.parse(e.data)));
-  if (tracked) stream.addEventListener("delivery", (e) => onDelivery(JSON.parse(e.data)));
+  if (tracked || listed) stream.addEventListener("delivery", (e) => onDelivery(JSON.parse(e.data)));
 })();

@@ -127,7 +127,13 @@ def test_a_delivery_from_the_form_to_loaded_while_the_map_follows_its_robot(
     marker.focus()
     page.keyboard.press("Enter")  # the markers answer the keyboard as buttons do
     detail = page.locator("#robot-detail")
-    assert "I1 → B2" in detail.inner_text()  # the leg's route, from the trip's stream message
+    assert "Route ahead\nB2" in detail.inner_text()  # the leg's route from where it is
+    robot_call(live_server, robot, "state", {"layer": "docking", "battery": 0.9, "docked": False,
+                                             "last_beacon": "B2",
+                                             "pose": {"x": 0.0, "y": -9.0, "yaw": -1.5708}})
+    heading = marker.locator(".heading")
+    page.locator('#robot-1 .heading[transform="rotate(90.0)"]').wait_for()  # facing south
+    assert heading.get_attribute("hidden") is None
     assert page.locator("#route-line").get_attribute("points") != ""
     page.screenshot(path=shots / "live-map.png", full_page=True)
 

@@ -37,6 +37,12 @@
     g.dataset.robotId = robot.id;
     g.setAttribute("tabindex", "0");
     g.setAttribute("role", "button");
+    const heading = document.createElementNS(SVG, "g");
+    heading.setAttribute("class", "heading");
+    const arrow = document.createElementNS(SVG, "path");
+    const u = (n) => (n * unit).toFixed(3);
+    arrow.setAttribute("d", `M ${u(1.9)} 0 L ${u(0.9)} ${u(-0.7)} L ${u(0.9)} ${u(0.7)} Z`);
+    heading.append(arrow);
     const circle = document.createElementNS(SVG, "circle");
     circle.setAttribute("r", (unit * 1.1).toFixed(3));
     const label = document.createElementNS(SVG, "text");
@@ -46,7 +52,7 @@
     label.textContent = visible(robot.name).slice(0, 3);
     const title = document.createElementNS(SVG, "title");
     title.textContent = visible(robot.name);
-    g.append(circle, label, title);
+    g.append(heading, circle, label, title);
     layer.append(g);
     listen(g);
     return g;
@@ -57,6 +63,9 @@
     const where = positionOf(robot);
     g.toggleAttribute("hidden", where === null);
     if (where) g.setAttribute("transform", `translate(${where[0].toFixed(2)},${where[1].toFixed(2)})`);
+    const heading = g.querySelector(".heading");
+    heading.toggleAttribute("hidden", !robot.pose);  // the map's y is up, the SVG's down
+    if (robot.pose) heading.setAttribute("transform", `rotate(${(-robot.pose.yaw * 180 / Math.PI).toFixed(1)})`);
     g.setAttribute("class", `robot state-${robot.state}${selected === robot.id ? " selected" : ""}`);
     g.dataset.beacon = robot.last_beacon || "";
     g.setAttribute("aria-label", `Robot ${visible(robot.name)}: ${robot.state}` +
@@ -70,9 +79,15 @@
     return trip ? trip.legs.find((leg) => leg.status !== "done") || null : null;
   }
 
+  function routeAhead(robot, leg) {  // the rest of the leg's route, from the robot's beacon on
+    const route = leg && leg.route ? leg.route : [];
+    const here = route.indexOf(robot.last_beacon);
+    return here > 0 ? route.slice(here) : route;
+  }
+
   function drawRoute(robot) {
     const leg = robot ? currentLeg(robot) : null;
-    const points = (leg && leg.route ? leg.route : [])
+    const points = (robot ? routeAhead(robot, leg) : [])
       .map((name) => data.nodes[name]).filter(Boolean)
       .map(([x, y]) => toSvg(x, y).map((v) => v.toFixed(2)).join(","));
     routeLine.setAttribute("points", points.join(" "));
@@ -95,7 +110,7 @@
       ...row("Battery", robot.battery == null ? "—" : Math.round(robot.battery * 100) + " %"),
       ...row("Last beacon", visible(robot.last_beacon || "—") + (robot.docked ? " (docked)" : "")),
       ...row("Leg", leg ? `${leg.kind} to ${visible(leg.to)} (${leg.status})` : "none"),
-      ...row("Route", leg && leg.route ? leg.route.map(visible).join(" → ") : "—"));
+      ...row("Route ahead", leg && leg.route ? routeAhead(robot, leg).map(visible).join(" → ") : "—"));
     const link = document.createElement("a");
     link.href = "/fleet/" + robot.id;
     link.textContent = "Robot's page";

@@ -9,12 +9,13 @@ belief when no `source(...)` remains. Percepts are tracked apart (they carry
 from __future__ import annotations
 
 from .ast import Rule
-from .javahash import JavaHashOrder
+from .jason_percept_order import PerceptSet
 from .terms import Literal, atom, term_key
 
 SOURCE_PERCEPT = Literal("source", (atom("percept"),))
 SOURCE_SELF = Literal("source", (atom("self"),))
 _PERCEPT_KEY = term_key(SOURCE_PERCEPT)
+_PERCEPT_ONLY = (SOURCE_PERCEPT,)
 
 
 def has_source(lit: Literal) -> bool:
@@ -34,7 +35,7 @@ class BeliefBase:
 
     def __init__(self):
         self._entries: dict[tuple, list] = {}  # indicator -> [Literal | Rule], front first
-        self._percepts = JavaHashOrder()  # structure key -> percept belief order
+        self._percepts = PerceptSet()  # structure keys of percept beliefs, in Jason's order
         self._percept_lits: dict = {}  # structure key -> the stored literal
         # For rule caches: which cached rules read each predicate, and how often the beliefs a
         # cached rule reads have changed (its epoch).
@@ -139,8 +140,8 @@ class BeliefBase:
             gone = [k for k in self._percepts.ordered() if k in wanted]
         return [self._percept_lits[k] for k in gone]
 
-    def remove_percept(self, lit: Literal) -> None:
-        """Removes the `source(percept)` of a vanished percept."""
+    def remove_percept(self, lit: Literal) -> Literal:
+        """Removes the `source(percept)` of a vanished percept; returns `lit[source(percept)]`."""
         if len(lit.annots) == 1 and lit.annots[0] is SOURCE_PERCEPT:  # only perceived: unlink
             entries = self._entries[lit.indicator]
             for i, b in enumerate(entries):
@@ -152,23 +153,25 @@ class BeliefBase:
                     self._percepts.discard(key)
                     del self._percept_lits[key]
                     self._touch(lit.indicator)
-                    return
+                    return lit
         old, i = self._find(lit)
         if old is not None:
             self._remove_annots(old, i, {_PERCEPT_KEY})
+        return lit.with_annots(_PERCEPT_ONLY)
 
     def add_percept(self, lit: Literal) -> Literal | None:
         """Adds a percept `lit[source(percept)]`; returns the literal to announce, or None."""
         entries = self._entries.get(lit.indicator)
+        annots = lit.annots + _PERCEPT_ONLY if lit.annots else _PERCEPT_ONLY
         if entries is None:  # the common case: a predicate with no belief yet
-            lit = Literal(lit.functor, lit.args, (SOURCE_PERCEPT,), lit.neg)
+            lit = lit.with_annots(annots)
             self._entries[lit.indicator] = [lit]
             key = lit.key()
             self._percepts.add(key, lit)
             self._percept_lits[key] = lit
             self._touch(lit.indicator)
             return lit
-        return self.add(lit.with_annots(lit.annots + (SOURCE_PERCEPT,)))
+        return self.add(lit.with_annots(annots))
 
     def abolish(self, indicator: tuple, matches) -> int:
         """Removes every fact of the indicator for which `matches(lit)` holds."""

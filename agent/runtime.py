@@ -35,8 +35,11 @@ class Agent(BeliefUpdate, Circumstance, CompiledParts):
 
     def __init__(self, program: Program, *, name: str = "agent", rng: random.Random | None = None,
                  clock=None, internal_actions: dict | None = None, output=None,
-                 record: bool = False):
+                 record: bool = False, percept_order: str = "jason"):
+        if percept_order not in ("jason", "arrival"):
+            raise ValueError(f"percept_order is 'jason' or 'arrival', not {percept_order!r}")
         self.name = name
+        self.percept_order = percept_order
         self.program = program
         self.rng = rng if rng is not None else random.Random(0)
         self.clock = clock if clock is not None else time.monotonic

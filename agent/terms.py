@@ -58,7 +58,7 @@ class Literal:
         self.ground = _all_ground(args) and (not annots or _all_ground(annots))
         self.indicator = (neg, functor, len(args))  # the predicate indicator
         self._key = None
-        self.jhash = None  # Jason's hash code, computed on demand (agent.javahash)
+        self.jhash = None  # Jason's hash code, computed on demand (agent.jason_percept_order)
 
     @property
     def arity(self) -> int:

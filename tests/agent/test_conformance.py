@@ -2,26 +2,17 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 
 import pytest
 
-from agent.orderprobe import actions_agree, probe, read_trace
 from agent.replay import load_agent, replay
 
 PROGRAMS = [("bench", "bench-seed42"), ("hermes", "hermes-seed1"), ("features", "features-seed5")]
 
-# Known gap: in Jason's traces the order of the +p events of percepts that appear in the same
-# cycle follows no rule we can reconstruct (not Jason's own hash-set order, not the arrival
-# order; see test_every_difference_is_the_order_of_simultaneous_percepts below).
-CASES = [pytest.param(program, script, marks=pytest.mark.xfail(
-    strict=True, reason="order of simultaneous percepts in Jason's trace is not reproducible"))
-    for program, script in PROGRAMS]
 
-
-@pytest.mark.parametrize(("program", "script"), CASES)
+@pytest.mark.parametrize(("program", "script"), PROGRAMS)
 def test_replay_agrees_with_jason(shared, tmp_path, program, script):
     conf = shared / "conformance"
     agent = load_agent(conf / f"{program}.asl", output=lambda text: None)
@@ -33,48 +24,7 @@ def test_replay_agrees_with_jason(shared, tmp_path, program, script):
                              str(conf / f"{script}.jason-actions"), str(ours)],
                             capture_output=True, text=True)
     assert result.returncode == 0, result.stdout[-2000:]
-
-
-@pytest.mark.parametrize(("program", "script"), PROGRAMS)
-def test_every_difference_is_the_order_of_simultaneous_percepts(shared, program, script):
-    """Choosing, where several percepts appear at once, the order of their events that agrees
-    with Jason makes every tick agree: the rest of the semantics is Jason's."""
-    conf = shared / "conformance"
-    agent = load_agent(conf / f"{program}.asl", output=lambda text: None)
-    lines = (conf / f"{script}.percepts").read_text().splitlines()
-    result = probe(agent, lines, read_trace(conf / f"{script}.jason-actions"))
-    assert result.agreed == result.compared > 0
-    assert result.decisive  # and the order did matter somewhere
-    for d in result.decisions:  # a decision only ever reorders that cycle's own events
-        assert all(sorted(order) == list(range(len(d.events))) for order in d.scores)
-
-
-def test_cli_probe_order_reports_the_decisive_cycles(shared, tmp_path, capsys):
-    import hermes_cli
-
-    conf = shared / "conformance"
-    script, reference = tmp_path / "short.percepts", tmp_path / "short.actions"
-    script.write_text("".join((conf / "bench-seed42.percepts").read_text().splitlines(True)[:1100]))
-    reference.write_text("".join(
-        line for line in (conf / "bench-seed42.jason-actions").read_text().splitlines(True)
-        if int(line.split()[0]) < 1100))
-    decisions = tmp_path / "decisions.json"
-    assert hermes_cli.main(["agent", "probe-order", str(conf / "bench.asl"), str(script),
-                            str(reference), "--json", str(decisions)]) == 0
-    out = capsys.readouterr().out
-    assert "where their order decided the outcome: 1" in out
-    assert "1100/1100 action ticks (100.00%)" in out
-    assert "tick 1040: +facingWall(0.267,6.38)[source(percept)] < +navigation(right)" in out
-    assert any(d["decisive"] and d["tick"] == 1040 for d in json.loads(decisions.read_text()))
-
-
-def test_actions_agree_compares_numbers_as_floats():
-    assert actions_agree("cmd_vel(0.2,0,0)", "cmd_vel(0.2,0.0,0.0)")
-    assert actions_agree("a(1.2E-4)", "a(0.00012)")
-    assert actions_agree('say("hi")', "say(hi)")
-    assert not actions_agree("cmd_vel(0.2,0)", "cmd_vel(0.2,0,0)")
-    assert not actions_agree("cmd_vel(0.2)", "cmd_vel(0.3)")
-    assert not actions_agree("a(1)", None) and actions_agree(None, None)
+    assert "(100.00%)" in result.stdout
 
 
 def test_cli_replay_prints_the_trace(shared, tmp_path, capsys):
@@ -159,15 +109,3 @@ def test_cli_missing_files_and_bad_records_get_one_line_errors(tmp_path, capsys)
     records.write_text('{"sense_ns": 1}\n')
     assert hermes_cli.main(["agent", "stats", str(records)]) == 1
     assert f"{records}:1: not a cycle record" in capsys.readouterr().err
-
-
-def test_cli_probe_order_names_a_bad_reference_line(shared, tmp_path, capsys):
-    import hermes_cli
-
-    conf = shared / "conformance"
-    reference = tmp_path / "bad.actions"
-    reference.write_text("0 report(a)\nreport(b)\n")
-    assert hermes_cli.main(["agent", "probe-order", str(conf / "bench.asl"),
-                            str(conf / "bench-seed42.percepts"), str(reference)]) == 1
-    assert capsys.readouterr().err == (
-        f"error: {reference}:2: not '<tick> <action term>': report(b)\n")

@@ -81,12 +81,6 @@ def _round(x: float) -> float:
     return float(math.floor(x + 0.5))
 
 
-def _random(rng, *args) -> float:
-    if args:
-        return rng.random() * args[0]
-    return rng.random()
-
-
 # Functions: name -> (arity or None for any, implementation). `math.random` needs the
 # agent's seeded generator and is bound by the runtime.
 FUNCTIONS = {

@@ -22,5 +22,5 @@ def test_selfcheck_program_passes_every_check():
             if actions[-1] == "done":
                 break
     assert actions == ["pass(rules)", "pass(lists)", "pass(loops)", "pass(failure)",
-                       "pass(goals)", "done"]
+                       "pass(goals)", "pass(either)", "pass(contexts)", "done"]
     assert agent.warnings == []

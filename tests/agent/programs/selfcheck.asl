@@ -5,7 +5,8 @@ len([], 0).
 len([_|T], N) :- len(T, M) & N = M + 1.
 
 !run.
-+!run <- !check(rules); !check(lists); !check(loops); !check(failure); !check(goals); done.
++!run <- !check(rules); !check(lists); !check(loops); !check(failure); !check(goals);
+    !check(contexts); done.
 
 +!check(rules) : double(21, 42) & not double(1, 3) <- pass(rules).
 +!check(lists) : items(L) & len(L, 3) & .member(3, L) & .nth(0, L, 4) <- pass(lists).
@@ -18,4 +19,7 @@ len([_|T], N) :- len(T, M) & N = M + 1.
 -!boom <- true.
 +!check(goals) <- !!side; .wait(0); pass(goals).
 +!side <- true.
++!check(contexts) <- !either; !intended.
++!either : n(X) | X = 7 <- if (X == 3) { pass(either) } else { fail(either) }.
++!intended : .intend(check(contexts)) & not .intend(check(rules)) <- pass(contexts).
 +!check(X) <- fail(X).

@@ -45,6 +45,9 @@ def _all_ground(items: tuple) -> bool:
     return True
 
 
+_new_literal = object.__new__
+
+
 class Literal:
     """A predicate `~f(a1, ..., an)[annots]`; immutable once built."""
 
@@ -66,10 +69,12 @@ class Literal:
         return len(self.args)
 
     def with_annots(self, annots: tuple) -> Literal:
-        """A copy with other annotations (structure key and hash carry over)."""
-        lit = Literal(self.functor, self.args, annots, self.neg)
-        lit._key = self._key
-        lit.jhash = self.jhash
+        """A copy with other annotations (indicator, structure key and hash carry over)."""
+        lit = _new_literal(Literal)
+        lit.functor, lit.args, lit.annots, lit.neg = self.functor, self.args, annots, self.neg
+        args_ground = self.ground if not self.annots else _all_ground(self.args)
+        lit.ground = args_ground and (not annots or _all_ground(annots))
+        lit.indicator, lit._key, lit.jhash = self.indicator, self._key, self.jhash
         return lit
 
     def without_annots(self) -> Literal:

@@ -161,18 +161,30 @@ def test_failed_action_fails_the_goal(host):
     assert h.actions == ["report(failed,action_failed)"]
 
 
-def test_random_is_seeded_and_wait_uses_the_agent_clock(host):
+def test_math_random_draws_from_the_agents_generator(host):
+    source = "!go.\n+!go <- X = math.random; Y = math.random(10); report(X, Y)."
+    runs = []
+    for seed in (7, 7, 8):
+        h = host(source, rng=random.Random(seed))
+        h.run()
+        runs.append(h.actions)
+    draws = random.Random(7)
+    x, y = draws.random(), draws.random() * 10
+    assert runs[0] == runs[1] == [f"report({x!r},{y!r})"]
+    assert runs[2] != runs[0]  # another seed, other numbers
+
+
+def test_wait_resumes_once_the_agent_clock_has_moved_that_many_ms(host):
     now = [0.0]
-    source = "!go.\n+!go <- X = math.random; .wait(500); report(X)."
-    a = host(source, rng=random.Random(7), clock=lambda: now[0])
-    b = host(source, rng=random.Random(7), clock=lambda: now[0])
-    a.run()
-    b.run()
-    assert a.actions == b.actions == []  # waiting: the clock has not moved
-    now[0] = 0.6
-    a.run()
-    b.run()
-    assert a.actions == b.actions and len(a.actions) == 1
+    h = host("!go.\n+!go <- .wait(500); report(woke).", clock=lambda: now[0])
+    h.run()
+    assert h.actions == []  # the clock has not moved
+    now[0] = 0.499
+    h.run()
+    assert h.actions == []  # 499 ms: still waiting
+    now[0] = 0.5
+    h.run()
+    assert h.actions == ["report(woke)"]
 
 
 def test_host_registers_internal_actions(host):

@@ -92,3 +92,42 @@ def test_drop_all_intentions_keeps_the_caller(host):
     """, clock=lambda: 0.0)
     h.run()
     assert h.actions == ["report(still_here)"]
+
+
+DROPS = """
+    !sleep. !reset.
+    +!sleep <- .wait(1000); report(woke).
+    +!reset <- .{drop}; report(still_here).
+    +p1 <- report(p1).
+    +p2 <- report(p2).
+"""
+
+
+def _after_drop(host, drop: str) -> list[str]:
+    """What runs when `.drop` comes while `sleep` waits and two percept events are queued."""
+    now = [0.0]
+    h = host(DROPS.replace("{drop}", drop), clock=lambda: now[0])
+    h.run(percepts="p1;p2")
+    now[0] = 2.0  # long after the wait
+    h.run(percepts="p1;p2")
+    return h.actions
+
+
+def test_drop_all_desires_drops_events_and_intentions_but_not_the_caller(host):
+    assert _after_drop(host, "drop_all_desires") == ["report(still_here)"]
+
+
+def test_drop_all_events_drops_only_the_events(host):
+    assert _after_drop(host, "drop_all_events") == ["report(still_here)", "report(woke)"]
+
+
+def test_drop_all_intentions_keeps_the_events(host):
+    actions = _after_drop(host, "drop_all_intentions")
+    assert actions[0] == "report(still_here)" and sorted(actions[1:]) == ["report(p1)",
+                                                                          "report(p2)"]
+
+
+def test_println_writes_its_arguments_as_one_line(host):
+    h = host('!go.\n+!go <- .println("x=", 1, " ", [a, b], " ", "s").')
+    h.run()
+    assert h.printed == ["x=1 [a,b] s"]

@@ -17,8 +17,10 @@ len([_|T], N) :- len(T, M) & N = M + 1.
 +!check(failure) <- !boom; pass(failure).
 +!boom <- .fail.
 -!boom <- true.
-+!check(goals) <- !!side; .wait(0); pass(goals).
-+!side <- true.
++!check(goals) <- !!side; if (sided) { fail(goals_not_async) }; !await_side(10).
++!side <- +sided.
++!await_side(_) : sided <- pass(goals).
++!await_side(N) <- if (N > 0) { .wait(0); !await_side(N - 1) } else { fail(goals) }.
 +!check(contexts) <- !either; !intended.
 +!either : n(X) | X = 7 <- if (X == 3) { pass(either) } else { fail(either) }.
 +!intended : .intend(check(contexts)) & not .intend(check(rules)) <- pass(contexts).

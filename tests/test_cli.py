@@ -4,11 +4,19 @@ from __future__ import annotations
 
 import hermes_cli
 
+# The commands README's table promises, with the package that owns each
+COMMANDS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
+            "users": "server", "keys": "server", "robots": "server", "demo": "web"}
 
-def test_help_lists_commands(capsys):
-    parser = hermes_cli.build_parser()
-    help_text = parser.format_help()
-    assert "COMMAND" in help_text
+
+def test_help_lists_every_command_with_what_it_does():
+    listed = {}
+    for line in hermes_cli.build_parser().format_help().splitlines():
+        words = line.split()
+        if line.startswith("    ") and not line.startswith("     ") and len(words) > 1:
+            listed[words[0]] = " ".join(words[1:])
+    assert set(listed) == set(COMMANDS)
+    assert listed["agent"] == "the AgentSpeak interpreter"
 
 
 def test_no_command_prints_help_and_fails(capsys):
@@ -18,9 +26,12 @@ def test_no_command_prints_help_and_fails(capsys):
 
 def test_every_package_contributes_its_commands():
     parser = hermes_cli.build_parser()
-    for argv in (["agent", "replay", "a.asl", "b"], ["sim"], ["serve"], ["demo"]):
-        args = parser.parse_args(argv)
-        assert callable(args.handler)
+    argv = {"agent": ["agent", "replay", "a.asl", "b"], "map": ["map", "validate", "m.json"],
+            "users": ["users", "create", "ann"], "keys": ["keys", "create", "k"],
+            "robots": ["robots", "create", "r1"]}
+    for command, package in COMMANDS.items():
+        args = parser.parse_args(argv.get(command, [command]))
+        assert args.handler.__module__ == f"{package}.cli", command
 
 
 def test_demo_defaults_to_a_sqlite_file():

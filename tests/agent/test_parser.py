@@ -73,4 +73,8 @@ def test_unknown_internal_action_is_reported_at_load():
 
 
 def test_host_internal_actions_are_known_at_load():
-    Agent(parse("+!b <- .beep(1).", "prog.asl"), internal_actions={"beep": lambda *a: True})
+    program = parse("+!b <- .beep(1).", "prog.asl")
+    with pytest.raises(UnknownInternalAction, match=r"prog.asl:1:8: unknown internal action"):
+        Agent(program)
+    beep = lambda *a: True  # noqa: E731
+    assert Agent(program, internal_actions={"beep": beep}).internal_actions["beep"] is beep

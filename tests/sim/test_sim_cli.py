@@ -7,7 +7,8 @@ import json
 import pytest
 
 import hermes_cli
-from sim.tunnel_map import shipped_map_path
+from sim.headless import run_headless
+from sim.tunnel_map import load_map, shipped_map_path
 
 
 def test_sim_runs_headless_and_prints_a_summary(capsys):
@@ -16,7 +17,12 @@ def test_sim_runs_headless_and_prints_a_summary(capsys):
     out = capsys.readouterr().out
     assert code == 0
     assert "map test-maze: 3 robots, seed 4" in out
-    assert "distance driven:" in out and "collisions: 0" in out
+    # the figures are the simulation's: the same run (same seed) measures the same
+    report = run_headless(load_map(shipped_map_path("test-maze")), robots=3, seconds=20.0,
+                          seed=4)
+    assert f"distance driven: {report.distance_m.sum():.1f} m in all" in out
+    collisions = next(line for line in out.splitlines() if line.startswith("collisions:"))
+    assert collisions.split()[1] == str(int(report.collisions.sum()))
     assert "simulated 20.0 s in" in out and "x real time" in out
 
 

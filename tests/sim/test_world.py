@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sim.collide import clearances
+from sim.tunnel_map import shipped_map_path
 
 
 def free(world, x: float, y: float, reach_m: float = 0.5) -> float:
@@ -56,8 +57,15 @@ def test_beacons_hang_three_metres_up_at_every_node(maze_world):
 
 def test_export_geometry_is_plain_json(campus_world):
     data = json.loads(json.dumps(campus_world.export_geometry()))
-    assert data["name"] == "carleton"
-    assert len(data["cylinders"]) == 2 and len(data["boxes"]) == 1
-    assert data["boxes"][0]["size"][:2] == [0.6, 0.4]
-    assert len(data["beacons"]) == 26 and len(data["docks"]) == 14
+    source = json.loads(shipped_map_path("carleton").read_text())  # the map file itself
+    shapes = [o["shape"] for o in source["obstacles"]]
+    assert data["name"] == source["name"] == "carleton"
+    assert len(data["cylinders"]) == shapes.count("cylinder") > 0
+    assert len(data["boxes"]) == shapes.count("box") > 0
+    box = next(o for o in source["obstacles"] if o["shape"] == "box")
+    assert data["boxes"][0]["size"][:2] == box["size_m"]
+    # a beacon at every node, a dock at every destination
+    assert [b["name"] for b in data["beacons"]] == [n["name"] for n in source["nodes"]]
+    destinations = [n["name"] for n in source["nodes"] if n["kind"] == "destination"]
+    assert [d["node"] for d in data["docks"]] == destinations and destinations
     assert data["bounds"]["x_min"] < 0 < data["bounds"]["x_max"]

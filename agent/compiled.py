@@ -1,7 +1,8 @@
 """The agent's compiled program parts: plan contexts, rule bodies, plain trigger parameters.
 
 Each is built on first use and kept per agent (the closures capture the agent's beliefs and
-internal actions), so a plan's context is analysed once, not at every reasoning cycle.
+internal actions), so a plan's context is analysed once, not at every reasoning cycle; the
+relevant plans of a trigger are kept with their parameters and compiled contexts.
 """
 
 from __future__ import annotations
@@ -31,6 +32,17 @@ class CompiledParts:
         if fn is None:
             fn = self._rule_bodies[id(rule)] = compile_solutions(rule.body, self)
         return fn
+
+    def options(self, key: tuple) -> list:
+        """The plans relevant to a trigger key, in source order, each as (plan, trigger
+        parameters or None, compiled context or None)."""
+        found = self._options.get(key)
+        if found is None:
+            found = self._options[key] = [
+                (plan, self._trigger_params(plan),
+                 None if plan.context is None else self.context_of(plan))
+                for plan in self.plans.get(key, ())]
+        return found
 
     def context_of(self, plan):
         """The compiled first-solution test of a plan's context."""

@@ -67,6 +67,7 @@ class Agent(BeliefUpdate, Circumstance, CompiledParts):
         self._contexts: dict = {}  # plan index -> compiled context
         self._rule_bodies: dict = {}  # id(rule) -> compiled body
         self._params: dict = {}  # plan index -> trigger variables (when plain)
+        self._options: dict = {}  # trigger key -> [(plan, parameters, compiled context)]
         self._deliberating = False
         self._snapshot: list | None = None  # intention_list() while deliberating
         self._percepts: tuple = ()
@@ -166,18 +167,17 @@ class Agent(BeliefUpdate, Circumstance, CompiledParts):
     def find_option(self, ev: Event):
         """The first relevant plan (source order) whose context holds, with its bindings."""
         lit = ev.literal
-        for plan in self.plans.get(ev.key(), ()):
-            params = self._trigger_params(plan)
+        for plan, params, context in self.options(ev.key()):
             if params is not None:  # +g(X, Y): bind the parameters, nothing to unify
-                s = dict(zip(params, lit.args, strict=True))
+                s = dict(zip(params, lit.args, strict=False))  # same arity: in the key
             else:
                 s = {}
                 if not unify(plan.trigger.literal, lit, s):
                     continue
-            if plan.context is None:
+            if context is None:
                 return plan, s
             try:
-                s = self.context_of(plan)(s)
+                s = context(s)
             except Exception as exc:  # e.g. 1/0 or a failing internal action in a context
                 self.warn(f"context of plan {plan.name()} at {plan.loc} could not be evaluated "
                           f"for {ev}: {type(exc).__name__}: {exc}; plan not applicable")

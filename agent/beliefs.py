@@ -20,7 +20,8 @@ _PERCEPT_ONLY = (SOURCE_PERCEPT,)
 
 def has_source(lit: Literal) -> bool:
     """True when the literal has some `source(...)` annotation."""
-    return any(isinstance(a, Literal) and a.functor == "source" for a in lit.annots)
+    annots = lit.annots
+    return bool(annots) and any(isinstance(a, Literal) and a.functor == "source" for a in annots)
 
 
 def with_source(lit: Literal, source: Literal) -> Literal:

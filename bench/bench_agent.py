@@ -2,7 +2,9 @@
 
 Prints per-tick median, mean, p99 and max, the per-stage times, memory per agent, and how many
 agents one core can run at 10 Hz. Targets (2-core machine): median tick <= 40 us, p99 <= 150 us,
->= 1,000 agents per core at 10 Hz. Reference: Jason 3.2.2 on a warm JVM, median ~19 us, p99 ~130 us.
+>= 1,000 agents per core at 10 Hz; the goal: a mean tick no slower than Jason 3.2.2's on a warm
+JVM, 26 us (median 7.7 us, p99 about 60 us), measured side by side on pre-parsed percepts of
+the hidden Hermes script.
 
 usage: python bench/bench_agent.py [--shared PATH] [--repeat N]
 """
@@ -21,6 +23,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from agent.replay import PerceptCache, load_agent, run_tick  # noqa: E402
+
+WARM_JASON_MEAN_US = 26.0  # [us] Jason 3.2.2 on a warm JVM, on the hidden Hermes script
 
 
 def _pct(values: list, q: float) -> float:
@@ -79,7 +83,9 @@ def _print_targets(best: list[float], fastest: list[float], per_core: float) -> 
                ("p99 tick", p99_fastest <= 150,
                 f"{p99_fastest:.1f} us per tick at its fastest, {p99:.1f} us in one replay "
                 f"(target <= 150)"),
-               ("agents per core", per_core >= 1000, f"{per_core:.0f} (target >= 1000)"))
+               ("agents per core", per_core >= 1000, f"{per_core:.0f} (target >= 1000)"),
+               ("mean tick", statistics.fmean(best) <= WARM_JASON_MEAN_US,
+                f"{statistics.fmean(best):.1f} us (goal <= {WARM_JASON_MEAN_US}, warm Jason)"))
     for name, ok, text in targets:
         print(f"target {name}: {text}: {'met' if ok else 'MISSED'}")
 

@@ -86,6 +86,14 @@ class Differential:
                 query = Literal(head.functor, tuple(fresh_var() for _ in head.args))
                 _outcome(lambda q=query: solve(q, {}, self.agent))
 
+    def assert_alike_everywhere(self) -> None:
+        """Both ways agreed, on every context and every rule body of the program."""
+        self.query_unused_rules()
+        assert self.differ == []
+        plans, rules = self.agent.program.plans, self.agent.program.rules
+        assert self.contexts == {p.index for p in plans if p.context is not None}
+        assert self.rules == {id(r) for r in rules}
+
     def _compare(self, formula, s, ours, reference):
         self._checking = True
         try:
@@ -106,11 +114,7 @@ def test_selfcheck_program_compiled_and_solved_alike():
             agent.feedback(action, True)
             if str(action) == "done":
                 break
-    check.query_unused_rules()
-    assert check.differ == []
-    with_context = {p.index for p in agent.program.plans if p.context is not None}
-    assert check.contexts == with_context
-    assert check.rules == {id(r) for r in agent.program.rules}
+    check.assert_alike_everywhere()
 
 
 @pytest.mark.parametrize(("program", "script"), TRACES)
@@ -121,8 +125,4 @@ def test_conformance_program_compiled_and_solved_alike(shared, program, script):
     with open(conf / f"{script}.percepts") as lines:
         for _ in replay(agent, lines):
             pass
-    check.query_unused_rules()
-    assert check.differ == []
-    with_context = {p.index for p in agent.program.plans if p.context is not None}
-    assert check.contexts == with_context
-    assert check.rules == {id(r) for r in agent.program.rules}
+    check.assert_alike_everywhere()

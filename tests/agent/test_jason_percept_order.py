@@ -24,6 +24,8 @@ from agent.replay import PerceptCache, load_agent, run_tick
 from agent.terms import Literal
 
 TRACES = [("bench", "bench-seed42"), ("hermes", "hermes-seed1"), ("features", "features-seed5")]
+_JASON_NEGATIVE = re.compile(r"(?<=[(,])\((-[0-9.]+)\)")  # Jason prints -(0.4) as (-0.4)
+_VARIABLE = re.compile(r"\b_[A-Za-z0-9_]*")
 
 # (percept, its hash in Jason's log): negative numbers are the structure -(x), -0.00 too
 LOGGED_HASHES = [
@@ -156,10 +158,6 @@ def test_the_belief_bases_percept_set_keeps_its_capacity_like_java():
     assert order.ordered() == ["k12", "y", "x"]
 
 
-_JASON_NEGATIVE = re.compile(r"(?<=[(,])\((-[0-9.]+)\)")  # Jason prints -(0.4) as (-0.4)
-_VARIABLE = re.compile(r"\b_[A-Za-z0-9_]*")
-
-
 def _event_text(text: str) -> str:
     """An event as text both logs agree on: numbers as floats, variables unnamed."""
     text = _VARIABLE.sub("_", _JASON_NEGATIVE.sub(r"\1", text))
@@ -175,8 +173,11 @@ def _events(field: str) -> list[str]:
     out, depth, start = [], 0, 0
     field = field.strip() + " "
     for i, ch in enumerate(field):
-        depth += ch in "([" and 1 or ch in ")]" and -1 or 0
-        if ch == " " and depth == 0:
+        if ch in "([":
+            depth += 1
+        elif ch in ")]":
+            depth -= 1
+        elif ch == " " and depth == 0:
             if field[start:i] and "kqml::" not in field[start:i]:
                 out.append(field[start:i].rsplit("#", 1)[0])
             start = i + 1
@@ -205,9 +206,10 @@ class UpdateLog:
 
     def sense(self) -> None:
         agent = self.agent
-        before, changed = len(agent.events), agent._percepts_changed
+        before = len(agent.events)
         self._sense()
-        if changed and (len(agent.events) > before or self.tick in self.logged):
+        first = self.tick not in self.updates  # a tick's percepts change at its first cycle
+        if first and (len(agent.events) > before or self.tick in self.logged):
             queue = [_event_text(str(e)) for e in agent.events]
             self.updates[self.tick] = (queue[before:], queue)
 
@@ -228,3 +230,13 @@ def test_every_update_of_the_trace_queues_what_jason_queued(shared, program, scr
     differ = [t for t in sorted(set(jason) | set(ours)) if jason.get(t) != ours.get(t)]
     assert not differ, (differ[:5], [(jason.get(t), ours.get(t)) for t in differ[:2]])
     assert sum(len(added) > 1 for added, _ in jason.values()) > 100  # orders were tested
+
+
+def test_a_pending_wait_hears_every_removal(host):
+    for program, heard in (("+!go <- .wait(1000); report(done).", ["-p[source(percept)]"]),
+                           ("+!go <- report(done).", [])):
+        h = host("!go.\n" + program, clock=lambda: 0.0)
+        h.run(percepts="p")  # +p is queued and discarded: no plan for it
+        h.agent.perceive([])
+        h.agent.sense()
+        assert [str(e) for e in h.agent.events] == heard

@@ -240,3 +240,8 @@ def test_a_pending_wait_hears_every_removal(host):
         h.agent.perceive([])
         h.agent.sense()
         assert [str(e) for e in h.agent.events] == heard
+
+
+def test_an_unknown_percept_order_is_refused(host):
+    with pytest.raises(ValueError, match="percept_order is 'jason' or 'arrival', not 'hash'"):
+        host("!go.", percept_order="hash")

@@ -2,21 +2,35 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import hermes_cli
 
-# The commands README's table promises, with the package that owns each
-COMMANDS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
-            "users": "server", "keys": "server", "robots": "server", "demo": "web"}
+REPO = Path(__file__).resolve().parent.parent
+
+# The package that owns each command of README's table
+OWNERS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
+          "users": "server", "keys": "server", "robots": "server", "demo": "web"}
 
 
-def test_help_lists_every_command_with_what_it_does():
+def _listed_commands() -> dict[str, str]:
+    """The commands `hermes --help` lists, with what it says each does."""
     listed = {}
     for line in hermes_cli.build_parser().format_help().splitlines():
         words = line.split()
         if line.startswith("    ") and not line.startswith("     ") and len(words) > 1:
             listed[words[0]] = " ".join(words[1:])
-    assert set(listed) == set(COMMANDS)
+    return listed
+
+
+def test_help_lists_every_documented_command_with_what_it_does():
+    documented = set(re.findall(r"`hermes ([a-z]+)", (REPO / "README.md").read_text()))
+    assert documented == set(OWNERS)
+    listed = _listed_commands()
+    assert documented <= set(listed)
     assert listed["agent"] == "the AgentSpeak interpreter"
+    assert all(len(what.split()) >= 2 for what in listed.values())
 
 
 def test_no_command_prints_help_and_fails(capsys):
@@ -29,7 +43,7 @@ def test_every_package_contributes_its_commands():
     argv = {"agent": ["agent", "replay", "a.asl", "b"], "map": ["map", "validate", "m.json"],
             "users": ["users", "create", "ann"], "keys": ["keys", "create", "k"],
             "robots": ["robots", "create", "r1"]}
-    for command, package in COMMANDS.items():
+    for command, package in OWNERS.items():
         args = parser.parse_args(argv.get(command, [command]))
         assert args.handler.__module__ == f"{package}.cli", command
 

@@ -2,13 +2,35 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import hermes_cli
 
+REPO = Path(__file__).resolve().parent.parent
 
-def test_help_lists_commands(capsys):
-    parser = hermes_cli.build_parser()
-    help_text = parser.format_help()
-    assert "COMMAND" in help_text
+# The package that owns each command of README's table
+OWNERS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
+          "users": "server", "keys": "server", "robots": "server", "demo": "web"}
+
+
+def _listed_commands() -> dict[str, str]:
+    """The commands `hermes --help` lists, with what it says each does."""
+    listed = {}
+    for line in hermes_cli.build_parser().format_help().splitlines():
+        words = line.split()
+        if line.startswith("    ") and not line.startswith("     ") and len(words) > 1:
+            listed[words[0]] = " ".join(words[1:])
+    return listed
+
+
+def test_help_lists_every_documented_command_with_what_it_does():
+    documented = set(re.findall(r"`hermes ([a-z]+)", (REPO / "README.md").read_text()))
+    assert documented == set(OWNERS)
+    listed = _listed_commands()
+    assert documented <= set(listed)
+    assert listed["agent"] == "the AgentSpeak interpreter"
+    assert all(len(what.split()) >= 2 for what in listed.values())
 
 
 def test_no_command_prints_help_and_fails(capsys):
@@ -18,9 +40,12 @@ def test_no_command_prints_help_and_fails(capsys):
 
 def test_every_package_contributes_its_commands():
     parser = hermes_cli.build_parser()
-    for argv in (["agent", "replay", "a.asl", "b"], ["sim"], ["serve"], ["demo"]):
-        args = parser.parse_args(argv)
-        assert callable(args.handler)
+    argv = {"agent": ["agent", "replay", "a.asl", "b"], "map": ["map", "validate", "m.json"],
+            "users": ["users", "create", "ann"], "keys": ["keys", "create", "k"],
+            "robots": ["robots", "create", "r1"]}
+    for command, package in OWNERS.items():
+        args = parser.parse_args(argv.get(command, [command]))
+        assert args.handler.__module__ == f"{package}.cli", command
 
 
 def test_demo_defaults_to_a_sqlite_file():

@@ -61,9 +61,15 @@ def _came_from(
 
 
 def _instruction(topology: Topology, beacon: str, came_from: str | None, following: str) -> str:
-    """The turn-table manoeuvre, or `none` where there is no choice to make."""
+    """The turn-table manoeuvre, or `none` where there is no choice to make.
+
+    Leaving a dock: a robot docked at a dead end faces its end wall, and undocking backs it
+    straight out, so the leg's first instruction there is `u_turn`, whether the robot has just
+    arrived (it came from `following`) or starts fresh (its way in unknown)."""
+    if came_from is None and topology.degree.get(beacon, 0) == 1:
+        came_from = following  # at the dock a leg starts from, facing it: it turns round
     if came_from is None:
-        return "none"  # leaving the dock the leg starts at: its tunnel is the only way out
+        return "none"  # a start away from a dock, its way in unknown: nothing to decide
     if topology.degree.get(beacon, 0) <= 2 and came_from != following:
         return "none"  # a bend or a straight: following the wall is the way
     entry = topology.side_towards(beacon, came_from)

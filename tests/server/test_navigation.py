@@ -81,9 +81,17 @@ def test_off_route_beacon_replans_from_there(maze):
     assert (decision.instruction, decision.next) == ("u_turn", "I1")
 
 
-def test_leaving_the_start_dock_needs_no_decision(maze):
-    decision = decide(maze, beacon="B1", previous=None, goal="B4", route=["B1", "I1", "I2", "B4"])
-    assert (decision.instruction, decision.next) == ("none", "I1")
+def test_leaving_a_dock_turns_round_for_a_fresh_robot_and_one_that_arrived(maze):
+    route = ["B1", "I1", "I2", "B4"]
+    fresh = decide(maze, beacon="B1", previous=None, goal="B4", route=route)
+    arrived = decide(maze, beacon="B1", previous="I1", goal="B4", route=route)
+    assert (fresh.instruction, fresh.next) == ("u_turn", "I1")
+    assert (arrived.instruction, arrived.next) == ("u_turn", "I1")
+
+
+def test_a_leg_starting_at_an_intersection_with_no_way_in_needs_no_decision(maze):
+    decision = decide(maze, beacon="I1", previous=None, goal="B4", route=["I1", "I2", "B4"])
+    assert (decision.instruction, decision.next) == ("none", "I2")
 
 
 def test_a_missed_beacon_falls_back_on_the_route(maze):

@@ -1,0 +1,1 @@
+"""The agent programs shipped with Hermes (hermes.asl, the mail robot's)."""

@@ -1,0 +1,165 @@
+"""One robot client: the agent architecture between an AgentSpeak agent, a body and the server.
+
+Every period (0.1 s of the injected clock) `period()` reads the body, merges perception into
+one belief update, hands the agent its percepts, runs reasoning cycles until the agent issues
+an action (one per period) or has nothing to do, and carries the action out:
+- `cmd_vel`, `disable_safety`: synchronous, their result at once;
+- `dock`, `undock`: started on the body, their result when the body says the action ended;
+- `request_trip`: asynchronous; the server's answer becomes `navigationInstruction(start|none)`.
+Each new closest beacon is reported to the server; its answer becomes `navigationInstruction(X)`.
+Nothing here waits for the network.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+from agent.intentions import ActionExec
+from agent.runtime import Agent
+from agent.terms import Literal, atom
+from robot_client.body import Body
+from robot_client.config import RobotConfig
+from robot_client.link import ServerLink
+from robot_client.perception import BeliefUpdate, Perception
+
+log = logging.getLogger("hermes.robot")
+MAX_CYCLES_PER_PERIOD = 100
+LAYERS = {  # the goal at the bottom of an intention -> the layer it belongs to
+    "handleCollision": "collision_handling", "handleDocking": "docking",
+    "leaveDock": "undocking", "handleIntersection": "intersection_handling",
+    "awaitInstruction": "intersection_handling", "wallFollow": "wall_following",
+    "requestTrip": "requesting_trip",
+}
+
+
+class RobotClient:
+    """Drives one body with one agent, and keeps the server informed."""
+
+    def __init__(self, name: str, agent: Agent, body: Body, link: ServerLink,
+                 config: RobotConfig, clock: Callable[[], float]) -> None:
+        self.name, self.agent, self.body, self.link, self.config = name, agent, body, link, config
+        self.clock = clock
+        self.perception = Perception(config.perception)
+        self.pulses: list[Literal] = []  # instruction percepts, present for one period
+        self.body_action: tuple[ActionExec, str] | None = None
+        self.reported: str | None = None  # the last closest beacon reported
+        self.next_heartbeat_s = 0.0
+        self.trip_not_before_s = 0.0
+        self.bumped = False
+        self.last: BeliefUpdate | None = None
+
+    def period(self) -> None:
+        """One control period: sense, reason, act, report."""
+        readings = self.body.read()
+        self.perception.sense(readings)
+        update = self.perception.next_update()
+        self.last = update
+        self._settle_body_action(readings)
+        self._take_answers()
+        self._track_beacon(update)
+        self._note_bump(readings.bumper_pressed)
+        self.agent.perceive(update.percepts + tuple(self.pulses))
+        self.pulses = []
+        action = self._reason()
+        if action is not None:
+            self._execute(action)
+        self._heartbeat(update)
+        self.link.pump()
+
+    # ---- reasoning and acting -----------------------------------------------------------------
+    def _reason(self) -> ActionExec | None:
+        for _ in range(MAX_CYCLES_PER_PERIOD):
+            action = self.agent.step()
+            if action is not None or self.agent.idle():
+                return action
+        return None
+
+    def _execute(self, action: ActionExec) -> None:
+        term = action.term
+        name = term.functor
+        if name == "cmd_vel" and len(term.args) == 6:
+            self.body.cmd_vel(float(term.args[0]), float(term.args[5]))
+            self.agent.feedback(action, True)
+        elif name == "disable_safety":
+            self.agent.feedback(action, True)
+        elif name in ("dock", "undock"):
+            getattr(self.body, name)()
+            self.body_action = (action, name)
+        elif name == "request_trip":
+            self.link.request_trip(self.trip_not_before_s)
+            self.agent.feedback(action, True)
+        else:
+            self.agent.feedback(action, False, f"{self.name}: no such action {term}")
+
+    def _settle_body_action(self, readings) -> None:
+        """A dock or undock action's result, once the body says it ended."""
+        if self.body_action is None:
+            return
+        action, name = self.body_action
+        status = readings.action
+        if status is None or status.name != name or status.state == "running":
+            return
+        self.body_action = None
+        ok = status.state == "succeeded"
+        self.agent.feedback(action, ok, status.message)
+        if ok:
+            self.link.report_event("docked" if name == "dock" else "undocked", self.reported)
+        else:
+            self.link.report_event("error", self.reported, f"{name} failed: {status.message}")
+
+    # ---- the server's answers ------------------------------------------------------------------
+    def _take_answers(self) -> None:
+        for kind, answer, _sent in self.link.take_answers():
+            if kind == "request_trip":
+                self._trip_answer(answer)
+            elif kind == "beacon" and answer.get("instruction") not in (None, "none"):
+                self.pulses.append(Literal("navigationInstruction", (atom(answer["instruction"]),)))
+
+    def _trip_answer(self, answer: dict) -> None:
+        instruction = answer.get("instruction")
+        if instruction == "none":
+            self.trip_not_before_s = self.clock() + float(answer.get("retry_after_s", 2.0))
+        elif instruction == "start" and self.reported is not None and self._docked():
+            self.link.report_beacon(self.reported, None)  # the leg's first instruction
+        if instruction in ("start", "none"):
+            self.pulses.append(Literal("navigationInstruction", (atom(instruction),)))
+
+    def _docked(self) -> bool:
+        return self.last is not None and self.last.readings.docked
+
+    def _track_beacon(self, update: BeliefUpdate) -> None:
+        if update.closest is not None and update.closest[0] != self.reported:
+            self.reported = update.closest[0]
+            self.link.report_beacon(*update.closest)
+
+    def _note_bump(self, pressed: bool) -> None:
+        if pressed and not self.bumped:
+            self.link.report_event("bumped", self.reported)
+        self.bumped = pressed
+
+    # ---- the heartbeat -------------------------------------------------------------------------
+    def _heartbeat(self, update: BeliefUpdate) -> None:
+        now = self.clock()
+        if now < self.next_heartbeat_s:
+            return
+        self.next_heartbeat_s = now + self.config.link.heartbeat_s
+        pose = update.readings.pose
+        self.link.report_state({
+            "layer": self.layer(), "battery": 1.0, "docked": update.readings.docked,
+            "last_beacon": self.reported,
+            "pose": {"x": round(pose.x_m, 3), "y": round(pose.y_m, 3),
+                     "yaw": round(pose.theta_rad, 4)},
+        })
+
+    def layer(self) -> str:
+        """The highest layer the agent is in now (the goal its intentions serve)."""
+        found = set()
+        for i in self.agent.all_intentions():
+            goals = [im.literal.functor for im in i.stack if im.literal.functor in LAYERS]
+            found.add(LAYERS[goals[0]] if goals else "state_update")
+        for layer in ("collision_handling", "docking", "undocking", "intersection_handling",
+                      "wall_following", "requesting_trip", "state_update"):
+            if layer in found:
+                return layer
+        return "idle"

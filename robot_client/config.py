@@ -28,12 +28,13 @@ class PerceptionConfig:
     tunnel_width_m: float = 3.0
     open_fraction: float = 0.6
     wall_sector_deg: tuple[float, float] = (-120.0, -30.0)
-    corridor_side_deg: tuple[float, float] = (60.0, 120.0)
+    corridor_side_deg: tuple[float, float] = (45.0, 135.0)
     beacon_min_rssi_dbm: float = -75.0
     beacon_window: int = 6
-    beacon_min_samples: int = 3
+    beacon_min_samples: int = 4
     beacon_max_age_s: float = 3.0
     beacon_switch_margin_db: float = 3.0
+    beacon_closest_min_dbm: float = -72.0
     lane_bearings_deg: tuple[float, float, float] = (0.0, 60.0, 120.0)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -20,64 +21,69 @@ MAX_RANGE_M = 12.0
 RIGHT, FRONT, LEFT = (-90.0, -60.0), (-15.0, 15.0), (60.0, 90.0)
 
 
-def bearings_deg(scan: LidarScan) -> np.ndarray:
-    """Each beam's bearing in degrees, wrapped to [-180, 180)."""
-    raw = np.degrees(scan.angle_min_rad + np.arange(len(scan.ranges_m)) * scan.angle_increment_rad)
+class ScanView:
+    """One scan's bearings (degrees, wrapped to [-180, 180)) and ranges (no return = 12 m)."""
+
+    def __init__(self, scan: LidarScan) -> None:
+        self.bearing_deg = _bearings_deg(scan.angle_min_rad, scan.angle_increment_rad,
+                                         len(scan.ranges_m))
+        self.bearing_rad = np.radians(self.bearing_deg)
+        self.r = np.minimum(np.where(np.isfinite(scan.ranges_m), scan.ranges_m, MAX_RANGE_M),
+                            MAX_RANGE_M)
+
+    def sector(self, sector_deg) -> np.ndarray:
+        """Which beams lie in [low, high] degrees."""
+        return (self.bearing_deg >= sector_deg[0]) & (self.bearing_deg <= sector_deg[1])
+
+
+@lru_cache(maxsize=8)
+def _bearings_deg(angle_min_rad: float, increment_rad: float, beams: int) -> np.ndarray:
+    raw = np.degrees(angle_min_rad + np.arange(beams) * increment_rad)
     return (raw + 180.0) % 360.0 - 180.0
 
 
-def ranges(scan: LidarScan) -> np.ndarray:
-    """The ranges with no-return beams read as the maximum range."""
-    return np.minimum(np.nan_to_num(scan.ranges_m, posinf=MAX_RANGE_M), MAX_RANGE_M)
-
-
-def nearest_in(scan: LidarScan, sector_deg) -> tuple[float, float] | None:
+def nearest_in(view: ScanView, sector_deg) -> tuple[float, float] | None:
     """(range, bearing in degrees) of the nearest return in a sector, or None."""
-    bearing, r = bearings_deg(scan), ranges(scan)
-    inside = (bearing >= sector_deg[0]) & (bearing <= sector_deg[1]) & (r < MAX_RANGE_M)
+    inside = view.sector(sector_deg) & (view.r < MAX_RANGE_M)
     if not inside.any():
         return None
-    k = np.flatnonzero(inside)[np.argmin(r[inside])]
-    return float(r[k]), float(bearing[k])
+    k = np.flatnonzero(inside)[np.argmin(view.r[inside])]
+    return float(view.r[k]), float(view.bearing_deg[k])
 
 
-def facing_wall(scan: LidarScan, config: PerceptionConfig) -> tuple[float, float] | None:
+def facing_wall(view: ScanView, config: PerceptionConfig) -> tuple[float, float] | None:
     """(D, WA): the right wall's distance and angle (0 parallel, > 0 heading into it)."""
-    found = nearest_in(scan, config.wall_sector_deg)
+    found = nearest_in(view, config.wall_sector_deg)
     return None if found is None else (found[0], found[1] + 90.0)
 
 
-def lane_free_m(scan: LidarScan, heading_deg: float, half_width_m: float) -> float:
+def lane_free_m(view: ScanView, heading_deg: float, half_width_m: float) -> float:
     """How far a lane `2 * half_width_m` wide, along `heading_deg`, is free of returns."""
-    bearing, r = np.radians(bearings_deg(scan)), ranges(scan)
-    h = math.radians(heading_deg)
-    rel = bearing - h
-    along, lateral = r * np.cos(rel), r * np.sin(rel)
-    hits = (along > 0) & (np.abs(lateral) <= half_width_m) & (r < MAX_RANGE_M)
+    rel = view.bearing_rad - math.radians(heading_deg)
+    along, lateral = view.r * np.cos(rel), view.r * np.sin(rel)
+    hits = (along > 0) & (np.abs(lateral) <= half_width_m) & (view.r < MAX_RANGE_M)
     return float(along[hits].min()) if hits.any() else MAX_RANGE_M
 
 
-def side_open(scan: LidarScan, sector_deg, config: PerceptionConfig) -> bool:
+def side_open(view: ScanView, sector_deg, config: PerceptionConfig) -> bool:
     """A side is open when enough of its beams read beyond 1.5 tunnel widths."""
-    bearing, r = bearings_deg(scan), ranges(scan)
-    inside = (bearing >= sector_deg[0]) & (bearing <= sector_deg[1])
-    far = r[inside] >= 1.5 * config.tunnel_width_m
+    far = view.r[view.sector(sector_deg)] >= 1.5 * config.tunnel_width_m
     return bool(far.mean() >= config.open_fraction) if far.size else False
 
 
-def intersection(scan: LidarScan, config: PerceptionConfig) -> tuple[float, ...] | None:
+def intersection(view: ScanView, config: PerceptionConfig) -> tuple[float, ...] | None:
     """(F, L, U) free lane distances when two or more sides are open, else None."""
-    if sum(side_open(scan, sector, config) for sector in (RIGHT, FRONT, LEFT)) < 2:
+    if sum(side_open(view, sector, config) for sector in (RIGHT, FRONT, LEFT)) < 2:
         return None
     half = config.robot_width_m / 2.0
-    return tuple(lane_free_m(scan, b, half) for b in config.lane_bearings_deg)
+    return tuple(lane_free_m(view, b, half) for b in config.lane_bearings_deg)
 
 
-def corridor(scan: LidarScan, config: PerceptionConfig) -> tuple[float, float] | None:
+def corridor(view: ScanView, config: PerceptionConfig) -> tuple[float, float] | None:
     """(O, A): offset from the corridor's centre line (> 0 right of it) and the heading into the
     right wall, when walls are seen close on both sides."""
     lo, hi = config.corridor_side_deg
-    right, left = nearest_in(scan, (-hi, -lo)), nearest_in(scan, (lo, hi))
+    right, left = nearest_in(view, (-hi, -lo)), nearest_in(view, (lo, hi))
     if right is None or left is None or max(right[0], left[0]) > config.tunnel_width_m:
         return None
     return (left[0] - right[0]) / 2.0, right[1] + 90.0
@@ -91,11 +97,13 @@ class BeaconWindows:
         self.samples: dict[str, deque[BeaconSample]] = {}
 
     def add(self, samples: list[BeaconSample]) -> None:
-        """Keeps the samples at or above the RSSI floor."""
+        """Keeps every sample, a weaker one than the RSSI floor as the floor: dropping them
+        would leave a faint beacon's window with only its lucky samples, and a mean as strong
+        as a near one's."""
+        floor = self.config.beacon_min_rssi_dbm
         for s in samples:
-            if s.rssi_dbm >= self.config.beacon_min_rssi_dbm:
-                window = self.samples.setdefault(s.beacon, deque(maxlen=self.config.beacon_window))
-                window.append(s)
+            window = self.samples.setdefault(s.beacon, deque(maxlen=self.config.beacon_window))
+            window.append(s if s.rssi_dbm >= floor else s._replace(rssi_dbm=floor))
 
     def closest(self, now_s: float, current: str | None = None) -> tuple[str, float] | None:
         """(beacon, mean RSSI) of the closest beacon, keeping `current` unless beaten clearly."""
@@ -114,12 +122,14 @@ def window_means(windows: dict, now_s: float, config: PerceptionConfig) -> dict[
 
 def closest_beacon(windows: dict, now_s: float, config: PerceptionConfig,
                    current: str | None = None) -> tuple[str, float] | None:
-    """The beacon with the highest mean; `current` stays unless another beats it by the
-    switching margin (noise would otherwise flip two beacons heard alike)."""
+    """The beacon with the highest mean, if that is strong enough to mean the robot is near it;
+    `current` stays unless another beats it by the switching margin (noise would otherwise flip
+    two beacons heard alike)."""
     means = window_means(windows, now_s, config)
-    if not means:
+    strong = [name for name in means if means[name] >= config.beacon_closest_min_dbm]
+    if not strong:
         return None
-    best = max(means, key=lambda name: means[name])
+    best = max(strong, key=lambda name: means[name])
     if current in means and means[best] < means[current] + config.beacon_switch_margin_db:
         best = current
     return best, means[best]
@@ -139,14 +149,14 @@ def lidar_percepts(scan: LidarScan | None, config: PerceptionConfig) -> list:
     """facingWall, intersection and corridor from one scan."""
     if scan is None:
         return []
-    out = []
-    wall = facing_wall(scan, config)
+    view, out = ScanView(scan), []
+    wall = facing_wall(view, config)
     if wall is not None:
         out.append(Literal("facingWall", (round(wall[0], 3), round(wall[1], 2))))
-    found = intersection(scan, config)
+    found = intersection(view, config)
     if found is not None:
         out.append(Literal("intersection", tuple(round(v, 2) for v in found)))
-    centre = corridor(scan, config)
+    centre = corridor(view, config)
     if centre is not None:
         out.append(Literal("corridor", (round(centre[0], 3), round(centre[1], 2))))
     return out

@@ -6,7 +6,8 @@ an action (one per period) or has nothing to do, and carries the action out:
 - `cmd_vel`, `disable_safety`: synchronous, their result at once;
 - `dock`, `undock`: started on the body, their result when the body says the action ended;
 - `request_trip`: asynchronous; the server's answer becomes `navigationInstruction(start|none)`.
-Each new closest beacon is reported to the server; its answer becomes `navigationInstruction(X)`.
+Each new closest beacon is reported to the server; its answer becomes `navigationInstruction(X)`;
+once the next node is the leg's destination, `destinationAhead` is perceived until docked.
 Nothing here waits for the network.
 """
 
@@ -25,6 +26,7 @@ from robot_client.perception import BeliefUpdate, Perception
 
 log = logging.getLogger("hermes.robot")
 MAX_CYCLES_PER_PERIOD = 100
+DESTINATION_AHEAD = atom("destinationAhead")
 LAYERS = {  # the goal at the bottom of an intention -> the layer it belongs to
     "handleCollision": "collision_handling", "handleDocking": "docking",
     "leaveDock": "undocking", "handleIntersection": "intersection_handling",
@@ -48,6 +50,8 @@ class RobotClient:
         self.trip_not_before_s = 0.0
         self.bumped = False
         self.last: BeliefUpdate | None = None
+        self.leg_to: str | None = None  # where the current leg goes
+        self.destination_ahead = False  # the next node is the leg's destination
 
     def period(self) -> None:
         """One control period: sense, reason, act, report."""
@@ -59,7 +63,8 @@ class RobotClient:
         self._take_answers()
         self._track_beacon(update)
         self._note_bump(readings.bumper_pressed)
-        self.agent.perceive(update.percepts + tuple(self.pulses))
+        ahead = (DESTINATION_AHEAD,) if self.destination_ahead and not readings.docked else ()
+        self.agent.perceive(update.percepts + ahead + tuple(self.pulses))
         self.pulses = []
         action = self._reason()
         if action is not None:
@@ -113,11 +118,19 @@ class RobotClient:
         for kind, answer, _sent in self.link.take_answers():
             if kind == "request_trip":
                 self._trip_answer(answer)
-            elif kind == "beacon" and answer.get("instruction") not in (None, "none"):
-                self.pulses.append(Literal("navigationInstruction", (atom(answer["instruction"]),)))
+            elif kind == "beacon":
+                self._beacon_answer(answer)
+
+    def _beacon_answer(self, answer: dict) -> None:
+        if answer.get("instruction") not in (None, "none"):
+            self.pulses.append(Literal("navigationInstruction", (atom(answer["instruction"]),)))
+        if self.leg_to is not None and self.leg_to in (answer.get("node"), answer.get("next")):
+            self.destination_ahead = True
 
     def _trip_answer(self, answer: dict) -> None:
         instruction = answer.get("instruction")
+        if instruction == "start":
+            self.leg_to, self.destination_ahead = answer["leg"]["to"], False
         if instruction == "none":
             self.trip_not_before_s = self.clock() + float(answer.get("retry_after_s", 2.0))
         elif instruction == "start" and self.reported is not None and self._docked():

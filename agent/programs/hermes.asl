@@ -17,7 +17,7 @@
  * client from robot_client/robot.toml, the one file simulated and real robots share.
  *
  * Percepts: facingWall(D, WA), intersection(F, L, U), corridor(O, A), dockVisible, docked,
- * bumperPressed, navigationInstruction(I). Actions: cmd_vel/6, disable_safety, dock, undock
+ * bumperPressed, navigationInstruction(I), destinationAhead (the next node is the leg's end). Actions: cmd_vel/6, disable_safety, dock, undock
  * and request_trip (asynchronous: its answer is navigationInstruction(start | none)).
  */
 
@@ -116,11 +116,9 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
     <- !performRepeatedTurns(LA - WA, P);
        !performRepeatedForwards(N);
        !crossed(l_turn).
-+!handleIntersection(F, L, U, WA) : navigation(r_turn) & rTurnAimAngle(RA) & rTurnDistance(D)
-        & periodsToDrive(D, N) & periodsPerSecond(P)
-    <- !performRepeatedTurns(-1 * RA - WA, P);
-       !performRepeatedForwards(N);
-       !crossed(r_turn).
+/* A right turn is explicit, but its manoeuvre is the wall's: following the right-hand wall
+ * carries the robot round the corner into the right-hand tunnel. */
++!handleIntersection(F, L, U, WA) : navigation(r_turn) <- !crossed(r_turn).
 +!handleIntersection(F, L, U, WA) : navigation(u_turn) & uTurnAimAngle(UA) & crossingMargin(M)
         & periodsToDrive(U - M, N) & periodsPerSecond(P)
     <- !performRepeatedTurns(UA - WA, P);
@@ -149,12 +147,15 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 +!clearCrossing <- true.
 
 /* ==== 6. wall following ==== */
++!wallFollow(D, WA) : destinationAhead & not crossing(_) & not navigation(_) & corridor(O, A)
+    <- !centreFollow(O, A).
 +!wallFollow(D, WA) : navigation(dock) & corridor(O, A) <- !centreFollow(O, A).
 +!wallFollow(D, WA) : tooFarFromWall(D) & wallFollowAimAngle(AA) <- !turn(-1 * AA + WA).
 +!wallFollow(D, WA) : tooCloseToWall(D) & wallFollowAimAngle(AA) <- !turn(AA + WA).
 +!wallFollow(D, WA) <- !turn(WA).
 
-/* Bound for the dock: the dead end's centre line, where the dock's IR field is. O > 0: right
+/* Bound for the dock (the tunnel ahead ends at it): the dead end's centre line, where the
+ * dock's IR field is. O > 0: right
  * of the centre line. */
 +!centreFollow(O, A) : dockCentreTolerance(E) & O > E & wallFollowAimAngle(AA) <- !turn(AA + A).
 +!centreFollow(O, A) : dockCentreTolerance(E) & O < -E & wallFollowAimAngle(AA)

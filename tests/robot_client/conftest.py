@@ -19,11 +19,12 @@ from server.app import create_app
 from server.migrate import upgrade
 from server.services import maps, staff
 from server.settings import Settings
-from sim.simulator import Simulator
+from sim.simulator import SimConfig, Simulator
 from sim.tunnel_map import load_map, shipped_map_path
 from sim.world import build_world
 
 START = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
+SIM = SimConfig(tick_us=50_000)  # 20 Hz steps: the 10 Hz sensors and commands keep their rate
 
 
 class Switch(httpx.AsyncBaseTransport):
@@ -136,7 +137,7 @@ async def hermes_run(migrated, tmp_path) -> AsyncIterator:
         shutil.copyfile(migrated, path)
         config = Settings(database_url=f"sqlite:///{path}", background_sweep=False,
                           load_dwell_s=5.0, receipt_dwell_s=5.0, **settings)
-        sim = Simulator(build_world(_loaded(data, tmp_path)), [], seed=seed)
+        sim = Simulator(build_world(_loaded(data, tmp_path)), [], seed=seed, config=SIM)
         made.append(Hermes(f"sqlite:///{path}", data, sim, config))
         await made[-1].start()
         made[-1].seed_database()

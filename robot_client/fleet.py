@@ -97,6 +97,13 @@ class Fleet:
                     return True
         return False
 
+    async def announce(self) -> None:
+        """Every robot reports its state once, before any asks for a trip: the server then
+        knows the whole fleet (and who is nearest to each parcel) from the first request."""
+        for robot in self.robots:
+            robot.announce()
+        await asyncio.gather(*(robot.link.settle() for robot in self.robots))
+
     async def close(self) -> None:
         """Waits for the calls still under way."""
         await asyncio.gather(*(robot.link.settle() for robot in self.robots))

@@ -46,6 +46,7 @@ class RobotClient:
         self.pulses: list[Literal] = []  # instruction percepts, present for one period
         self.body_action: tuple[ActionExec, str] | None = None
         self.reported: str | None = None  # the last closest beacon reported
+        self.beacons: list[str] = []  # every closest beacon, in order
         self.next_heartbeat_s = 0.0
         self.trip_not_before_s = 0.0
         self.bumped = False
@@ -144,6 +145,7 @@ class RobotClient:
     def _track_beacon(self, update: BeliefUpdate) -> None:
         if update.closest is not None and update.closest[0] != self.reported:
             self.reported = update.closest[0]
+            self.beacons.append(self.reported)
             self.link.report_beacon(*update.closest)
 
     def _note_bump(self, pressed: bool) -> None:
@@ -152,14 +154,22 @@ class RobotClient:
         self.bumped = pressed
 
     # ---- the heartbeat -------------------------------------------------------------------------
+    def announce(self) -> None:
+        """Sends the body's state now (before the first period) and starts the call."""
+        self._send_state(self.body.read())
+        self.link.pump()
+
     def _heartbeat(self, update: BeliefUpdate) -> None:
         now = self.clock()
         if now < self.next_heartbeat_s:
             return
         self.next_heartbeat_s = now + self.config.link.heartbeat_s
-        pose = update.readings.pose
+        self._send_state(update.readings)
+
+    def _send_state(self, readings) -> None:
+        pose = readings.pose
         self.link.report_state({
-            "layer": self.layer(), "battery": 1.0, "docked": update.readings.docked,
+            "layer": self.layer(), "battery": 1.0, "docked": readings.docked,
             "last_beacon": self.reported,
             "pose": {"x": round(pose.x_m, 3), "y": round(pose.y_m, 3),
                      "yaw": round(pose.theta_rad, 4)},

@@ -27,8 +27,9 @@ def _register_sim(subparsers) -> None:
                         help="a map file, or a shipped map's name (test-maze, carleton); "
                         "default: carleton")
     parser.add_argument("--robots", type=_positive_int, default=10, help="fleet size (default 10)")
-    parser.add_argument("--seconds", type=_positive_float, default=60.0,
-                        help="simulated seconds to run (default 60)")
+    parser.add_argument("--seconds", type=_positive_float, default=None,
+                        help="simulated seconds to run (default 60; with --server, until "
+                        "interrupted)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--realtime", action="store_true",
                         help="pace the run to the wall clock instead of running flat out")
@@ -36,7 +37,31 @@ def _register_sim(subparsers) -> None:
                         help="LiDAR ray casting: numba grid walk (default) or pure NumPy")
     parser.add_argument("--plot", metavar="PNG",
                         help="also draw the tunnels and every robot's track to this PNG file")
+    _add_fleet_options(parser)
     parser.set_defaults(handler=run_sim)
+
+
+def _add_fleet_options(parser) -> None:
+    """With --server, the robots are real clients with Hermes agents (robot_client/)."""
+    fleet = parser.add_argument_group(
+        "delivering for a dispatch server",
+        "With --server, each robot runs the Hermes agent and a robot client against a running "
+        "`hermes serve` on the same map: the robots are registered with the admin key (or "
+        "reused, by name, with the tokens kept in --tokens), placed docked at their home docks, "
+        "and deliver the mail submitted to the server. Loading and receipt are confirmed by "
+        "staff, or by the server's dwell settings (hermes serve --load-dwell S "
+        "--receipt-dwell S).")
+    fleet.add_argument("--server", metavar="URL", help="the dispatch server, e.g. "
+                       "http://127.0.0.1:8000")
+    fleet.add_argument("--key", metavar="API_KEY", help="an admin API key (hermes keys create)")
+    fleet.add_argument("--speed", type=_positive_float, default=None, metavar="K",
+                       help="pace the simulation at K times the wall clock (default 1)")
+    fleet.add_argument("--tokens", metavar="FILE", default=".hermes-robots.json",
+                       help="where the robots' tokens are kept between runs "
+                       "(default .hermes-robots.json)")
+    fleet.add_argument("--name-prefix", default="sim", help="robot names: PREFIX-1, PREFIX-2, ...")
+    fleet.add_argument("--config", metavar="TOML", help="the robots' configuration (default: "
+                       "robot_client/robot.toml)")
 
 
 def _register_map(subparsers) -> None:
@@ -109,8 +134,16 @@ def run_sim(args: argparse.Namespace) -> int:
     except MapError as exc:
         print(exc, file=sys.stderr)
         return 1
+    if args.server:
+        if not args.key:
+            print("hermes sim: error: --server needs --key (an admin API key)", file=sys.stderr)
+            return 2
+        from robot_client.fleet_cli import run_fleet  # agents and HTTP live in robot_client/
+
+        return run_fleet(args, m)
     from sim.headless import run_headless
 
+    args.seconds = 60.0 if args.seconds is None else args.seconds
     report = run_headless(m, robots=args.robots, seconds=args.seconds, seed=args.seed,
                           realtime=args.realtime, backend=args.backend, progress=_progress)
     print(report.summary())

@@ -87,10 +87,11 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 
 /* ==== 4. docking and undocking ==== */
 +!handleDocking <- dock; -navigation(dock); -hasTrip.
+/* A failed dock (blocked, or the field lost): back off; the wall leads the robot back into
+ * the dock's field, and the next sighting tries again. */
 -!handleDocking : backupDistance(B) & periodsToDrive(B, N)
     <- .print("docking failed: backing off to try again");
-       !performRepeatedBackwards(N);
-       !handleDocking.
+       !performRepeatedBackwards(N).
 
 /* A leg that starts at a dock: back out, then turn round as the start beacon's instruction
  * says (the server answers u_turn there); without one, a dead end is left the same way. */

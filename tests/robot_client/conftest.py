@@ -84,6 +84,7 @@ class Hermes:
         place_at_docks(self.sim, homes)
         robots = build_robots(self.sim, self.client, registered, load_config(), seed)
         self.fleet = Fleet(self.sim, robots)
+        await self.fleet.announce()
         return self.fleet
 
     async def submit(self, pickup: str, destination: str) -> int:

@@ -83,7 +83,14 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 +!handleCollision : backupDistance(B) & periodsToDrive(B, N) & recoveryTurnAngle(A)
         & periodsPerSecond(P)
     <- !performRepeatedBackwards(N);
+       !freeUp;
        !performRepeatedTurns(A, P).
+
+/* Still pressed after backing up: wedged (something behind as well); only turning on the
+ * spot frees it. */
++!freeUp : bumperPressed & wedgedSpinAngle(A) & periodsPerSecond(P) & convertToRadian(A, R)
+    <- !performRepeatedSpins(R, P).
++!freeUp <- true.
 
 /* ==== 4. docking and undocking ==== */
 +!handleDocking <- dock; -navigation(dock); -hasTrip.
@@ -96,6 +103,9 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 /* A leg that starts at a dock: back out, then turn round as the start beacon's instruction
  * says (the server answers u_turn there); without one, a dead end is left the same way. */
 +!leaveDock : instructionWaitPeriods(K) <- undock; !turnRound(K).
+-!leaveDock : instructionWaitPeriods(K)
+    <- .print("undocking was cut short: turning round from here");
+       !turnRound(K).
 +!turnRound(K) : navigation(u_turn) <- -navigation(u_turn); !spinRound.
 +!turnRound(K) : navigation(N) & N \== dock
     <- .print("leaving a dock with instruction ", N, ": a dead end is left by turning round");

@@ -24,7 +24,7 @@ from sim.tunnel_map import load_map, shipped_map_path
 from sim.world import build_world
 
 START = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
-SIM = SimConfig(tick_us=50_000)  # 20 Hz steps: the 10 Hz sensors and commands keep their rate
+SIM = SimConfig(tick_us=100_000)  # 10 Hz steps, the sensors' and the commands' own rate
 
 
 class Switch(httpx.AsyncBaseTransport):

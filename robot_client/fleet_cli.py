@@ -56,8 +56,9 @@ async def _run(args, m: TunnelMap, config) -> int:
               + ", ".join(f"{r.name} (id {r.id}) at {r.home}" for r in registered))
         progress = Progress(client, args.key)
         seconds = args.seconds if args.seconds is not None else math.inf
+        until = progress.all_delivered if args.until_delivered else None
         try:
-            await fleet.run(seconds, lockstep=False, speed=args.speed or 1.0,
+            await fleet.run(seconds, lockstep=False, speed=args.speed or 1.0, until=until,
                             on_check=progress.report, check_every_s=1.0)
         finally:
             await fleet.close()
@@ -94,13 +95,23 @@ class Progress:
                           for r in fleet.robots)
         print(f"t={fleet.sim.now_s:8.1f} s  {await self._deliveries()}  {robots}", flush=True)
 
-    async def _deliveries(self) -> str:
+    async def _rows(self) -> list[dict] | None:
         try:
             response = await self.client.get(f"{API_PREFIX}/deliveries",
                                              headers={"Authorization": f"Bearer {self.key}"})
             response.raise_for_status()
-        except httpx.HTTPError as exc:
-            return f"deliveries: unknown ({type(exc).__name__})"
-        rows = response.json()
+        except httpx.HTTPError:
+            return None
+        return response.json()
+
+    async def _deliveries(self) -> str:
+        rows = await self._rows()
+        if rows is None:
+            return "deliveries: unknown (server unreachable)"
         done = sum(d["status"] == "delivered" for d in rows)
         return f"deliveries: {done}/{len(rows)} delivered"
+
+    async def all_delivered(self) -> bool:
+        """Whether the server has deliveries and every one is delivered."""
+        rows = await self._rows()
+        return bool(rows) and all(d["status"] == "delivered" for d in rows)

@@ -59,6 +59,8 @@ def _add_fleet_options(parser) -> None:
     fleet.add_argument("--tokens", metavar="FILE", default=".hermes-robots.json",
                        help="where the robots' tokens are kept between runs "
                        "(default .hermes-robots.json)")
+    fleet.add_argument("--until-delivered", action="store_true",
+                       help="stop once every delivery on the server is delivered")
     fleet.add_argument("--name-prefix", default="sim", help="robot names: PREFIX-1, PREFIX-2, ...")
     fleet.add_argument("--config", metavar="TOML", help="the robots' configuration (default: "
                        "robot_client/robot.toml)")

@@ -5,7 +5,7 @@
  * every other intention when it takes over; the layers' goal plans below.
  *   1. state update        trips and the stored navigation instruction
  *   2. requesting trips    the `requestingTrip` mutex around the asynchronous `request_trip`
- *   3. collision handling  back up, turn left
+ *   3. collision handling  back up, turn left, drive on past the obstacle
  *   4. docking, undocking  `dock` at the destination; `undock` and turn round when a leg
  *                          starts at a dock
  *   5. intersections       forward, l_turn, r_turn, u_turn; an intersection seen before its
@@ -43,8 +43,12 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 +navigationInstruction(start) <- -requestingTrip; +hasTrip; disable_safety.
 +navigationInstruction(N) : hasTrip <- -+navigation(N).
 
-/* 3. collision handling */
+/* 3. collision handling (again, each period the bumper is still pressed after a recovery) */
 +bumperPressed : hasTrip & not .intend(handleCollision)
+    <- .drop_all_intentions;
+       !handleCollision.
++facingWall(_, _) : hasTrip & bumperPressed & not .intend(handleCollision)
+        & not .intend(handleDocking) & not .intend(leaveDock)
     <- .drop_all_intentions;
        !handleCollision.
 
@@ -79,12 +83,17 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 +!requestTrip : not hasTrip & not requestingTrip <- +requestingTrip; request_trip.
 +!requestTrip <- true.
 
-/* ==== 3. collision handling: back up, then turn left while moving on ==== */
+/* ==== 3. collision handling: back up, turn left while moving on, drive on ==== */
 +!handleCollision : backupDistance(B) & periodsToDrive(B, N) & recoveryTurnAngle(A)
         & periodsPerSecond(P)
     <- !performRepeatedBackwards(N);
        !freeUp;
-       !performRepeatedTurns(A, P).
+       !performRepeatedTurns(A, P);
+       !passBy.
+
+/* Drive on a little before the wall takes over again, so that an obstacle is passed, not
+ * met again at once. */
++!passBy : recoveryForwardDistance(D) & periodsToDrive(D, N) <- !performRepeatedForwards(N).
 
 /* Still pressed after backing up: wedged (something behind as well); only turning on the
  * spot frees it. */

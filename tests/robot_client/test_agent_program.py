@@ -69,18 +69,20 @@ def test_an_intersection_seen_before_its_instruction_waits_then_takes_it():
     assert turn_rate(left) == pytest.approx(math.radians(60))  # the instructed branch
 
 
-def test_a_bump_backs_up_and_keeps_the_instruction():
+def test_a_bump_backs_up_drives_past_and_keeps_the_instruction():
     a = agent()
     start_trip(a)
     seen = ("facingWall(0.4,0)", "intersection(12,5,3)")
     assert turn_rate(tick(a, "navigationInstruction(l_turn)", *seen)) > 0
     assert tick(a, "bumperPressed", *seen) == "cmd_vel(-0.4,0,0,0,0,0)"
-    backs = [tick(a, *seen) for _ in range(12)]
-    assert backs[:9] == ["cmd_vel(-0.4,0,0,0,0,0)"] * 9
-    # after backing up and turning, the intersection still in view: the left turn again
-    later = [tick(a, *seen) for _ in range(10)]
-    again = tick(a, "facingWall(0.41,0)", "intersection(11,5,3)")
-    assert later[-1] is None and turn_rate(again) == pytest.approx(math.radians(60))
+    after = [tick(a, f"facingWall(0.4{k},0)", f"intersection(1{k % 2},5,3)") for k in range(40)]
+    assert after[:9] == ["cmd_vel(-0.4,0,0,0,0,0)"] * 9  # 0.4 m back
+    assert after[9:19] == [after[9]] * 10 and turn_rate(after[9]) == pytest.approx(
+        math.radians(30))  # 30 degrees left over a second
+    assert after[19:34] == ["cmd_vel(0.4,0,0,0,0,0)"] * 15  # on past the obstacle
+    # the intersection still in view: the left turn it was told, again
+    assert turn_rate(next(x for x in after[34:] if x is not None)) == pytest.approx(
+        math.radians(60))
 
 
 def test_a_bad_configuration_names_the_key(tmp_path):

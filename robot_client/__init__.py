@@ -1,0 +1,1 @@
+"""One robot's body-to-agent bridge: perception, the agent architecture, the server link, fleets."""

@@ -23,7 +23,7 @@ from sim.simulator import SimConfig, Simulator
 from sim.world import build_world
 
 PROGRESS_EVERY_S = 2.0  # [s] of wall time between progress lines
-FLEET_SIM = SimConfig(tick_us=50_000)  # 20 Hz steps; sensors and commands keep their rates
+FLEET_SIM = SimConfig()  # the simulator's 50 Hz steps: coarser ones miss bumps
 
 
 def run_fleet(args, m: TunnelMap) -> int:

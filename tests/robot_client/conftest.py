@@ -24,7 +24,7 @@ from sim.tunnel_map import load_map, shipped_map_path
 from sim.world import build_world
 
 START = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
-SIM = SimConfig(tick_us=100_000)  # 10 Hz steps, the sensors' and the commands' own rate
+SIM = SimConfig()  # 50 Hz steps: a bump must be seen (a coarser step stops a robot short of it)
 
 
 class Switch(httpx.AsyncBaseTransport):

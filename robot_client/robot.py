@@ -50,6 +50,7 @@ class RobotClient:
         self.next_heartbeat_s = 0.0
         self.trip_not_before_s = 0.0
         self.bumped = False
+        self.acting_layer, self.quiet_periods = "idle", 0
         self.last: BeliefUpdate | None = None
         self.leg_to: str | None = None  # where the current leg goes
         self.destination_ahead = False  # the next node is the leg's destination
@@ -69,7 +70,10 @@ class RobotClient:
         self.pulses = []
         action = self._reason()
         if action is not None:
+            self.acting_layer, self.quiet_periods = layer_of([action.intention]), 0
             self._execute(action)
+        else:
+            self._note_quiet()
         self._heartbeat(update)
         self.link.pump()
 
@@ -175,14 +179,27 @@ class RobotClient:
                      "yaw": round(pose.theta_rad, 4)},
         })
 
+    def _note_quiet(self) -> None:
+        """A period without an action: wall following acts every other period (its new
+        intention waits for the last one's result), so a layer is idle only after two."""
+        self.quiet_periods += 1
+        now = layer_of(self.agent.all_intentions())
+        if now != "idle" or self.quiet_periods > 1:
+            self.acting_layer = now
+
     def layer(self) -> str:
-        """The highest layer the agent is in now (the goal its intentions serve)."""
-        found = set()
-        for i in self.agent.all_intentions():
-            goals = [im.literal.functor for im in i.stack if im.literal.functor in LAYERS]
-            found.add(LAYERS[goals[0]] if goals else "state_update")
-        for layer in ("collision_handling", "docking", "undocking", "intersection_handling",
-                      "wall_following", "requesting_trip", "state_update"):
-            if layer in found:
-                return layer
-        return "idle"
+        """The layer that acted this period (or the highest one with an intention)."""
+        return self.acting_layer
+
+
+def layer_of(intentions) -> str:
+    """The highest layer among these intentions (the goals they serve), or `idle`."""
+    found = set()
+    for i in intentions:
+        goals = [im.literal.functor for im in i.stack if im.literal.functor in LAYERS]
+        found.add(LAYERS[goals[0]] if goals else "state_update")
+    for layer in ("collision_handling", "docking", "undocking", "intersection_handling",
+                  "wall_following", "requesting_trip", "state_update"):
+        if layer in found:
+            return layer
+    return "idle"

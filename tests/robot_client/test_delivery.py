@@ -12,6 +12,14 @@ STATUSES = ["queued", "assigned", "picking_up", "awaiting_load", "delivering",
             "awaiting_receipt", "delivered"]
 
 
+def layers_reported(hermes, robot_id: int) -> set[str]:
+    """The layers the robot's heartbeats reported."""
+    with hermes.app.state.session_factory() as session:
+        rows = session.scalars(select(Event).where(Event.robot_id == robot_id,
+                                                   Event.kind == "state"))
+        return {e.data["layer"] for e in rows}
+
+
 def instructions(hermes, robot_id: int) -> list[tuple[str, str]]:
     """(node, instruction) of every beacon answer the server gave the robot, in order."""
     with hermes.app.state.session_factory() as session:
@@ -38,4 +46,6 @@ async def test_one_robot_delivers_one_parcel_from_pickup_to_destination(hermes_r
     assert said[:2] == [("B1", "u_turn"), ("I1", "l_turn")]  # a fresh robot leaves its dock
     assert ("B2", "dock") in said and ("B2", "u_turn") in said  # and one that arrived
     assert said[-1] == ("B4", "dock")
+    assert {"wall_following", "intersection_handling", "docking", "undocking"} <= layers_reported(
+        hermes, fleet.robots[0].link.robot_id)
     assert int(hermes.sim.collisions[0]) == 0

@@ -15,19 +15,15 @@ from sqlalchemy import event
 from starlette.concurrency import run_in_threadpool
 
 from server import errors
-from server.beacons_pg import AsyncBeacons
 from server.db import make_engine, make_session_factory
-from server.heartbeats import HeartbeatWriter
-from server.heartbeats_sqlite import LoopWriter
-from server.robot_lane import RobotLane
 from server.routes import deliveries, maps, robots, session, stream
+from server.runtime.robot_writer import RobotWriter
+from server.runtime.stream import EventBus
 from server.services import fleet
 from server.services.errors import NotFound
 from server.services.events import take_outbox
 from server.services.maps import MapCache
 from server.settings import Settings, get_settings
-from server.stream import EventBus
-from server.write_gate import WriteGate, guard_pool
 
 log = logging.getLogger("hermes.server")
 Clock = Callable[[], datetime]
@@ -50,7 +46,6 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     app.state.settings = settings or get_settings()
     app.state.clock = clock or utc_now
     errors.install(app)
-    app.add_middleware(RobotLane, owner=app)
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")
     return app
@@ -58,7 +53,8 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
 
 @asynccontextmanager
 async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-    """Opens the engine, session factory and event bus; runs the sweep; closes them at the end."""
+    """Opens the engine, session factory, event bus and robots' writer; runs the sweep; closes
+    them at the end."""
     settings: Settings = app.state.settings
     engine = make_engine(
         settings.database_url,
@@ -69,17 +65,9 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     app.state.session_factory = _session_factory(engine, app.state.bus)
     app.state.map_cache = MapCache()
     app.state.bus.bind(asyncio.get_running_loop())
-    dialect = engine.dialect.name
-    fanout = await asyncio.to_thread(
-        _start_fanout, settings, app.state.bus, postgres=dialect == "postgresql"
-    )
-    _start_writers(app, sqlite=dialect == "sqlite")
-    # Robot calls that need the full path wait their turn here rather than as worker threads
-    # blocked on the pool (SQLite has one connection), and only a few run at once: their work
-    # is Python under one GIL, and more threads only make every thread (the event loop's and
-    # the lean path's writers among them) wait longer for it between database round trips.
-    slots = min(2 if dialect == "sqlite" else settings.full_path_slots, settings.db_pool_size)
-    app.state.db_slots = asyncio.Semaphore(slots)
+    postgres = engine.dialect.name == "postgresql"
+    fanout = await asyncio.to_thread(_start_fanout, settings, app.state.bus, postgres=postgres)
+    app.state.robot_writer = RobotWriter(app, max_waiting=settings.robot_calls_waiting)
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
     with _collector_tuned_for_serving():
         try:
@@ -94,9 +82,7 @@ async def _shut_down(app: FastAPI, sweep: asyncio.Task | None, fanout) -> None:
         sweep.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await sweep
-    await app.state.heartbeats.close()
-    if app.state.beacons is not app.state.heartbeats:
-        await app.state.beacons.close()
+    await app.state.robot_writer.close()
     if fanout is not None:
         fanout.close()
     app.state.bus.close()
@@ -127,29 +113,11 @@ def _start_fanout(settings: Settings, bus: EventBus, *, postgres: bool):
     if not postgres:
         log.warning("stream fan-out needs PostgreSQL; this server's stream stays its own")
         return None
-    from server.stream_fanout import StreamFanout
+    from server.runtime.fanout import StreamFanout
 
     fanout = StreamFanout(settings.database_url, bus)
     fanout.start()
     return fanout
-
-
-def _start_writers(app: FastAPI, *, sqlite: bool) -> None:
-    """The lean path's writers: the group-commit writer of heartbeats and idle polls; beacons.
-
-    On PostgreSQL, heartbeats go to a writer thread, and beacons (which wait for an
-    instruction) run on the event loop over async psycopg (`AsyncBeacons`), never queued
-    behind a batch of heartbeats nor crossing a thread. SQLite has one writer at a time: one
-    writer on the event loop takes all three, and the full path's threads share the database
-    with it through a gate on the pool (`server/write_gate.py`), where the loop goes first."""
-    loop = asyncio.get_running_loop()
-    if sqlite:
-        gate = WriteGate(loop)
-        guard_pool(app.state.engine, gate)
-        app.state.heartbeats = app.state.beacons = LoopWriter(app, gate)
-        return
-    app.state.heartbeats = HeartbeatWriter(app, loop)
-    app.state.beacons = AsyncBeacons(app)
 
 
 def _session_factory(engine, bus: EventBus):

@@ -8,14 +8,14 @@ from typing import Annotated, Any, TypeVar
 
 from fastapi import Depends, Path, Request
 from sqlalchemy.orm import Session
-from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
-from server.protocol import BeaconAnswer, BeaconReport, StateReport, TripNone, TripStart
+from server.protocol import BeaconReport
 from server.schemas import Principal
-from server.services import robots, staff, trips
+from server.services import staff
 from server.services.errors import Unauthenticated
 from server.services.maps import MapView
+from server.services.robot_calls import Call
 from server.settings import Settings
 
 SESSION_COOKIE = "hermes_session"
@@ -37,7 +37,7 @@ def get_view(request: Request, session: SessionDep) -> MapView:
     try:
         return request.app.state.map_cache.view(session)
     finally:
-        session.commit()  # hold no connection between worker-thread hops (see `release`)
+        session.commit()  # hold no connection between worker-thread hops
 
 
 def bearer_token(request: Request) -> str | None:
@@ -53,41 +53,24 @@ ViewDep = Annotated[MapView, Depends(get_view)]
 
 
 class RobotCall:
-    """One robot's call, run on a worker thread in one session: token checked, then the action."""
+    """One robot's call, handed to the robots' writer: token checked, then the service's rule."""
 
     def __init__(self, request: Request, robot_id: int, now: datetime) -> None:
         self.app, self.robot_id, self.now = request.app, robot_id, now
         self.token = bearer_token(request)
 
-    async def run(self, action: Callable[..., T], **kwargs: Any) -> T:
-        """Runs `action(session=, robot=, view=, now=, **kwargs)` for the authenticated robot."""
-        async with self.app.state.db_slots:  # queue here, not as threads blocked on the pool
-            return await run_in_threadpool(self._run, action, kwargs)
-
-    async def request_trip(self, settings: Settings) -> TripStart | TripNone:
-        """The next leg: the lean path when it can, else the full one."""
-        answer = await self.app.state.heartbeats.poll(self.robot_id, self.token, self.now)
-        return answer or await self.run(trips.request_trip, settings=settings)
-
-    async def beacon(self, report: BeaconReport) -> BeaconAnswer:
-        """The instruction at a beacon: the lean path when it can, else the full one."""
-        answer = await self.app.state.beacons.beacon(self.robot_id, self.token, report, self.now)
-        if answer is None:
-            answer = await self.run(robots.record_beacon, report=report)
-        return answer
-
-    async def heartbeat(self, report: StateReport) -> None:
-        """Stores a state report: the lean path when it can, else the full one."""
-        writer = self.app.state.heartbeats
-        if not await writer.store(self.robot_id, self.token, report, self.now):
-            await self.run(robots.record_state, report=report)
-
-    def _run(self, action: Callable[..., T], kwargs: dict[str, Any]) -> T:
-        with self.app.state.session_factory() as session:
-            robot = robots.authenticate(session=session, robot_id=self.robot_id, token=self.token)
-            robots.touch(session=session, robot=robot, now=self.now)
-            view = self.app.state.map_cache.view(session)
-            return action(session=session, robot=robot, view=view, now=self.now, **kwargs)
+    async def run(self, action: Callable[..., T], report: Any = None, **kwargs: Any) -> T:
+        """Runs `action(session=, robot=, view=, now=, [report=], **kwargs)` for the robot."""
+        call = Call(
+            action,
+            self.now,
+            robot_id=self.robot_id,
+            token=self.token,
+            report=report,
+            kwargs=kwargs,
+            beacon=isinstance(report, BeaconReport),
+        )
+        return await self.app.state.robot_writer.run(call)
 
 
 async def get_robot_call(

@@ -7,7 +7,7 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.exc import TimeoutError as SQLAlchemyTimeout
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
@@ -30,12 +30,18 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(RequestValidationError, _validation)
     app.add_exception_handler(StarletteHTTPException, _http)
     app.add_exception_handler(SQLAlchemyTimeout, _busy)
-    app.add_exception_handler(OperationalError, _busy)
+    app.add_exception_handler(DBAPIError, _database)
     app.add_exception_handler(Exception, _unexpected)
 
 
+RETRY_AFTER_S = "1"  # what a briefly overloaded server asks a client to wait
+
+
 async def _domain(_request: Request, exc: DomainError) -> JSONResponse:
-    return error_response(exc.status, exc.code, exc.message, exc.field)
+    response = error_response(exc.status, exc.code, exc.message, exc.field)
+    if exc.status == 503:
+        response.headers["Retry-After"] = RETRY_AFTER_S
+    return response
 
 
 async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -60,10 +66,18 @@ async def _http(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
     )
 
 
+async def _database(request: Request, exc: DBAPIError) -> JSONResponse:
+    """A database that is busy, restarting or unreachable is the server briefly overloaded
+    (503); any other database error is the server's own failure."""
+    if isinstance(exc, OperationalError | InterfaceError) or exc.connection_invalidated:
+        return await _busy(request, exc)
+    return await _unexpected(request, exc)
+
+
 async def _busy(_request: Request, exc: Exception) -> JSONResponse:
     log.warning("database busy or unavailable: %s", exc)
     response = error_response(503, "database_busy", "the database is busy; retry shortly")
-    response.headers["Retry-After"] = "1"
+    response.headers["Retry-After"] = RETRY_AFTER_S
     return response
 
 

@@ -96,9 +96,6 @@ class Robot(Base):
     pose_y: Mapped[float | None] = mapped_column(Float)
     pose_yaw: Mapped[float | None] = mapped_column(Float)
     trip_id: Mapped[int | None] = mapped_column(Integer, index=True)  # the trip under way
-    # True while a state report could move its trip on (leaving for a pickup, docking): such
-    # reports take the full path; the others take the lean heartbeat path.
-    watch_state: Mapped[bool] = mapped_column(Boolean, default=False, server_default="0")
 
 
 class Delivery(Base):

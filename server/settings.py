@@ -24,7 +24,7 @@ class Settings(BaseSettings):
     session_ttl_s: float = 8 * 3600.0
     cookie_secure: bool = False
     db_pool_size: int = 20
-    full_path_slots: int = Field(4, ge=1)  # robot calls on the full (ORM) path at once
+    robot_calls_waiting: int = Field(5_000, ge=1)  # queued robot calls at most, then 503
     sqlite_busy_timeout_ms: int = 30_000
     background_sweep: bool = True
     # share the live stream with the other server processes on this PostgreSQL database

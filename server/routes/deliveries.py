@@ -5,45 +5,46 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
+from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
 from server.deps import NowDep, SettingsDep, StaffDep, ViewDep
-from server.routes.common import ERRORS, sweep_on_read
+from server.routes.common import ERRORS
 from server.schemas import DeliveryCreate, DeliveryRead, DeliveryStatus, EmptyBody, delivery_read
 from server.services import deliveries
+from server.services.robot_calls import Call
 
 router = APIRouter(tags=["deliveries"], responses=ERRORS)
 
 
 @router.post("/deliveries", response_model=DeliveryRead, status_code=201)
-def submit(body: DeliveryCreate, _who: StaffDep, session: SessionDep, view: ViewDep, now: NowDep):
+async def submit(
+    body: DeliveryCreate,
+    request: Request,
+    _who: StaffDep,
+    session: SessionDep,
+    view: ViewDep,
+    now: NowDep,
+):
     """Queues a delivery between two buildings joined by open tunnels (the answer says
-    `queued`); an idle robot is assigned right after."""
-    delivery = deliveries.submit(session=session, request=body, view=view, now=now, commit=False)
-    queued = delivery_read(delivery)
-    deliveries.dispatch(session=session, view=view, now=now)  # idle robots need not wait a poll
+    `queued`); an idle robot is assigned right after, by the robots' writer."""
+    args = {"session": session, "request": body, "view": view, "now": now}
+    queued = delivery_read(await run_in_threadpool(lambda: deliveries.submit(**args)))
+    await request.app.state.robot_writer.run(Call(deliveries.dispatch, now))
     return queued
 
 
 @router.get("/deliveries", response_model=list[DeliveryRead])
 def list_deliveries(
-    request: Request,
-    _who: StaffDep,
-    session: SessionDep,
-    now: NowDep,
-    status: Annotated[DeliveryStatus | None, Query()] = None,
+    _who: StaffDep, session: SessionDep, status: Annotated[DeliveryStatus | None, Query()] = None
 ):
     """The deliveries (newest first), optionally of one status."""
-    sweep_on_read(request, session, now)
     return [delivery_read(d) for d in deliveries.list_all(session=session, status=status)]
 
 
 @router.get("/deliveries/{delivery_id}", response_model=DeliveryRead)
-def get_delivery(
-    delivery_id: int, request: Request, _who: StaffDep, session: SessionDep, now: NowDep
-):
+def get_delivery(delivery_id: int, _who: StaffDep, session: SessionDep):
     """One delivery with the time of each step."""
-    sweep_on_read(request, session, now)
     return delivery_read(deliveries.get(session=session, delivery_id=delivery_id))
 
 

@@ -15,9 +15,9 @@ from server.protocol import (
     TripAnswer,
     TripRequest,
 )
-from server.routes.common import ERRORS, sweep_on_read
+from server.routes.common import ERRORS
 from server.schemas import RobotCreate, RobotCreated, RobotRead, robot_read
-from server.services import robots
+from server.services import robots, trips
 
 router = APIRouter(tags=["robots"], responses=ERRORS)
 
@@ -25,40 +25,38 @@ router = APIRouter(tags=["robots"], responses=ERRORS)
 @router.post("/robots/{robot_id}/request_trip", response_model=TripAnswer)
 async def request_trip(_body: TripRequest, call: RobotCallDep, settings: SettingsDep):
     """The robot asks for its next leg: `start` with the leg, or `none` with a retry delay."""
-    return await call.request_trip(settings)
+    return await call.run(trips.request_trip, settings=settings)
 
 
 @router.post("/robots/{robot_id}/beacon", response_model=BeaconAnswer)
 async def beacon(report: BeaconReport, call: RobotCallDep):
     """The robot's closest beacon changed: the instruction for that intersection."""
-    return await call.beacon(report)
+    return await call.run(robots.record_beacon, report)
 
 
 @router.post("/robots/{robot_id}/state", response_model=Ok)
 async def state(report: StateReport, call: RobotCallDep):
     """The robot's latest state; also its heartbeat."""
-    await call.heartbeat(report)
+    await call.run(robots.record_state, report)
     return Ok()
 
 
 @router.post("/robots/{robot_id}/events", response_model=Ok)
 async def robot_event(report: RobotEventReport, call: RobotCallDep):
     """Something happened to the robot's body: docked, undocked, bumped, an error."""
-    await call.run(robots.record_event, report=report)
+    await call.run(robots.record_event, report)
     return Ok()
 
 
 @router.get("/robots", response_model=list[RobotRead])
-def list_robots(request: Request, _who: StaffDep, session: SessionDep, now: NowDep):
+def list_robots(_who: StaffDep, session: SessionDep):
     """Every robot with its latest state."""
-    sweep_on_read(request, session, now)
     return [robot_read(r) for r in robots.list_all(session=session)]
 
 
 @router.get("/robots/{robot_id}", response_model=RobotRead)
-def get_robot(robot_id: int, request: Request, _who: StaffDep, session: SessionDep, now: NowDep):
+def get_robot(robot_id: int, _who: StaffDep, session: SessionDep):
     """One robot with its latest state."""
-    sweep_on_read(request, session, now)
     return robot_read(robots.get(session=session, robot_id=robot_id))
 
 

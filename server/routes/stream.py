@@ -12,8 +12,8 @@ from sse_starlette import EventSourceResponse
 from server.db import SessionDep
 from server.deps import StaffDep
 from server.routes.common import ERRORS
+from server.runtime.stream import EventBus
 from server.services.errors import Invalid
-from server.stream import EventBus
 
 router = APIRouter(tags=["stream"], responses=ERRORS)
 KINDS = ("robot", "delivery", "trip")

@@ -19,11 +19,8 @@ from server.settings import Settings
 CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
 
 
-def submit(
-    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime, commit: bool = True
-) -> Delivery:
-    """Validates a mail request (known buildings, an open route between them) and queues it
-    (committed unless `commit` is False: `dispatch` then commits it with its assignment)."""
+def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: datetime) -> Delivery:
+    """Validates a mail request (known buildings, an open route between them) and queues it."""
     pickup = view.node_of(request.pickup, "pickup")
     destination = view.node_of(request.destination, "destination")
     if pickup == destination:
@@ -44,17 +41,13 @@ def submit(
     session.add(delivery)
     session.flush()
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
-    if commit:
-        session.commit()
+    session.commit()
     return delivery
 
 
 def dispatch(*, session: Session, view: MapView, now: datetime) -> int:
     """Hands queued deliveries to idle robots now, rather than at their next poll, and commits.
-
-    Called in the submission's own transaction, no one sees the new delivery queued while it is
-    being assigned (idle robots' polls would all take the full path meanwhile). If assigning
-    fails, the submission still stands: the deliveries stay queued for the next poll."""
+    If assigning fails, the deliveries stay queued for the robots' next polls."""
     try:
         with session.begin_nested():
             started = trips.dispatch_queue(session=session, view=view, now=now)

@@ -1,11 +1,6 @@
 """Assignment in plain statements: queued deliveries handed to idle robots, each trip created
-with its legs, the delivery's steps, the log and the stream messages, without the ORM.
-
-A submission assigns at once, in its own transaction, and on SQLite that transaction holds the
-database's one connection: built with the ORM it held it for 10-30 ms (its unit of work, one
-flush per change), and every robot's beacon waited behind it. Here it takes a few statements
-per trip. What it writes is what the ORM version wrote, in the same order; robot calls that
-hold ORM objects of these rows expire them afterwards (`trips.assign`)."""
+with its legs, the delivery's steps, the log and the stream messages, in a few statements per
+trip (robot calls holding ORM objects of these rows expire them afterwards: `trips.assign`)."""
 
 from __future__ import annotations
 
@@ -15,7 +10,7 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.engine import Connection
 
-from server.assignment import IdleRobot, QueuedDelivery, match
+from server.domain.assignment import IdleRobot, QueuedDelivery, match
 from server.models import Delivery, DeliveryStep, Event, Leg, Robot, Trip
 from server.services.maps import MapView
 from server.services.trip_change import Publish, TripChange

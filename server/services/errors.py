@@ -50,3 +50,10 @@ class Forbidden(DomainError):
 
     status = 403
     code = "forbidden"
+
+
+class Busy(DomainError):
+    """The server is briefly overloaded: the client may retry after a moment (503)."""
+
+    status = 503
+    code = "busy"

@@ -11,8 +11,8 @@ from typing import Any
 from sqlalchemy import select
 from sqlalchemy.orm import Session, selectinload
 
+from server.domain.routing import Topology, TunnelEdge, build_topology
 from server.models import Building, NodeRow, TunnelMapRow, TunnelRow
-from server.routing import Topology, TunnelEdge, build_topology
 from server.services import events
 from server.services.errors import Invalid, NotFound
 

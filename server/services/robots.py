@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import hmac
 from datetime import datetime
 
 from sqlalchemy import select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from server.domain.robot import BeaconStep, after_event, after_state, at_beacon, moved
+from server.domain.trip import current_leg
 from server.models import Delivery, Robot
-from server.navigation import NoRoute, decide
 from server.protocol import BeaconAnswer, BeaconReport, RobotEventReport, StateReport
 from server.services import events, trips
 from server.services.errors import Conflict, Forbidden, NotFound, Unauthenticated
@@ -55,14 +57,21 @@ def create_robot(
     return robot, token
 
 
-def authenticate(*, session: Session, robot_id: int, token: str | None) -> Robot:
+def authenticate(*, robot: Robot | None, robot_id: int, token: str | None) -> Robot:
     """The robot whose path this is, if the token is its own (401 without one, 403 otherwise)."""
     if not token:
         raise Unauthenticated("a robot call needs `Authorization: Bearer <robot token>`")
-    robot = session.scalars(select(Robot).where(Robot.token_hash == hash_token(token))).first()
-    if robot is None or robot.id != robot_id:
+    if robot is None or not hmac.compare_digest(robot.token_hash, hash_token(token)):
         raise Forbidden(f"this token does not belong to robot {robot_id}")
     return robot
+
+
+def check_report(report: object, view: MapView) -> None:
+    """Refuses a report naming a beacon the map does not have (before anything is stored)."""
+    for field in ("beacon", "last_beacon", "node"):
+        node = getattr(report, field, None)
+        if node is not None:
+            view.check_node(node, field)
 
 
 def touch(*, session: Session, robot: Robot, now: datetime) -> None:
@@ -71,7 +80,6 @@ def touch(*, session: Session, robot: Robot, now: datetime) -> None:
     if not robot.online:
         robot.online = True
         events.log(session, at=now, source="server", kind="robot_online", robot_id=robot.id)
-        session.flush()  # stored before the call reads the row again (`request_trip` locks it)
 
 
 def record_state(
@@ -79,53 +87,42 @@ def record_state(
 ) -> None:
     """Stores a state report (the heartbeat) on the robot's row and in the log."""
     if report.last_beacon is not None:
-        view.check_node(report.last_beacon, "last_beacon")
-        _move_to(robot, report.last_beacon)
+        robot.last_beacon, robot.previous_beacon = moved(
+            robot.last_beacon, robot.previous_beacon, report.last_beacon
+        )
     robot.layer, robot.battery, robot.docked = report.layer, report.battery, report.docked
     pose = report.pose
     robot.pose_x, robot.pose_y, robot.pose_yaw = (pose.x, pose.y, pose.yaw) if pose else (None,) * 3
-    events.log(
-        session,
-        at=now,
-        source="robot",
-        kind="state",
-        robot_id=robot.id,
-        trip_id=robot.trip_id,
-        data=report.model_dump(mode="json"),
-    )
+    _log_report(session, robot, "state", report, now)
     trip = trips.current_trip(session, robot)
-    leg = trips.current_leg(trip) if trip else None
-    if leg is not None and leg.kind == "pickup" and not report.docked and leg.status == "active":
-        trips.mark_moving(session=session, trip=trip, now=now)
-    if (
-        leg is not None
-        and leg.status == "docking"
-        and report.docked
-        and robot.last_beacon == leg.to_node
-    ):
-        trips.arrive(session=session, trip=trip, now=now)
+    leg = current_leg(trip) if trip else None
+    step = after_state(leg, docked=report.docked, last_beacon=robot.last_beacon)
+    trips.take_step(session=session, trip=trip, step=step, now=now)
     publish_robot(session, robot)
-    session.commit()
 
 
 def record_beacon(
     *, session: Session, robot: Robot, report: BeaconReport, view: MapView, now: datetime
 ) -> BeaconAnswer:
     """Stores the robot's new closest beacon and answers the instruction for that intersection."""
-    beacon = view.check_node(report.beacon, "beacon")
-    previous = robot.last_beacon if robot.last_beacon != beacon else robot.previous_beacon
-    _move_to(robot, beacon)
-    robot.docked = False
-    events.log(
-        session,
-        at=now,
-        source="robot",
-        kind="beacon",
-        robot_id=robot.id,
-        trip_id=robot.trip_id,
-        data=report.model_dump(mode="json"),
+    beacon = report.beacon
+    robot.last_beacon, robot.previous_beacon = moved(
+        robot.last_beacon, robot.previous_beacon, beacon
     )
-    answer = _instruct(session, robot, beacon, previous, view, now)
+    robot.docked = False
+    _log_report(session, robot, "beacon", report, now)
+    trip = trips.current_trip(session, robot)
+    leg = current_leg(trip) if trip else None
+    step = at_beacon(view.topology, leg, beacon=beacon, previous=robot.previous_beacon)
+    trip_ref = str(trip.id) if trip else None
+    if step.failure is not None:
+        _fail(session, trip, step.failure, now)
+        trip_ref = None
+    elif leg is not None and step.route is not None:
+        _follow(session, robot, trip, leg, step, now)
+    answer = BeaconAnswer(
+        instruction=step.instruction, node=beacon, next=step.next, trip_id=trip_ref
+    )
     events.log(
         session,
         at=now,
@@ -136,29 +133,14 @@ def record_beacon(
         data=answer.model_dump(mode="json"),
     )
     publish_robot(session, robot)
-    session.commit()
     return answer
 
 
-def _instruct(
-    session: Session, robot: Robot, beacon: str, previous: str | None, view: MapView, now: datetime
-) -> BeaconAnswer:
-    """The instruction at `beacon` for the robot's leg under way (`none` without one)."""
-    trip = trips.current_trip(session, robot)
-    leg = trips.current_leg(trip) if trip else None
-    trip_ref = str(trip.id) if trip else None
-    if leg is None or leg.status not in trips.UNDER_WAY:
-        return BeaconAnswer(instruction="none", node=beacon, next=None, trip_id=trip_ref)
+def _follow(session: Session, robot: Robot, trip, leg, step: BeaconStep, now: datetime) -> None:
+    """The robot drives its leg: a pickup under way, the route re-planned, the leg docking."""
     if leg.kind == "pickup":
         trips.mark_moving(session=session, trip=trip, now=now)
-    try:
-        decision = decide(
-            view.topology, beacon=beacon, previous=previous, goal=leg.to_node, route=leg.route
-        )
-    except NoRoute as exc:
-        _fail(session, trip, str(exc), now)
-        return BeaconAnswer(instruction="none", node=beacon, next=None, trip_id=None)
-    if decision.route != leg.route:
+    if step.route != leg.route:
         events.log(
             session,
             at=now,
@@ -166,46 +148,38 @@ def _instruct(
             kind="replanned",
             robot_id=robot.id,
             trip_id=trip.id,
-            data={"from": beacon, "route": decision.route},
+            data={"from": robot.last_beacon, "route": step.route},
         )
-        leg.route = decision.route
-    if decision.instruction == "dock":
-        leg.status, robot.watch_state = "docking", True
-    return BeaconAnswer(
-        instruction=decision.instruction, node=beacon, next=decision.next, trip_id=trip_ref
-    )
+        leg.route = step.route
+    if step.docking:
+        leg.status = "docking"
 
 
 def record_event(
     *, session: Session, robot: Robot, report: RobotEventReport, view: MapView, now: datetime
 ) -> None:
     """Logs a body event; `docked` at the leg's destination ends the leg's drive."""
-    if report.node is not None:
-        view.check_node(report.node, "node")
+    _log_report(session, robot, f"robot_{report.type}", report, now)
+    if report.type in ("docked", "undocked"):
+        robot.docked = report.type == "docked"
+    trip = trips.current_trip(session, robot)
+    leg = current_leg(trip) if trip else None
+    step = after_event(leg, report.type, report.node or robot.last_beacon)
+    trips.take_step(session=session, trip=trip, step=step, now=now)
+    publish_robot(session, robot)
+
+
+def _log_report(session: Session, robot: Robot, kind: str, report, now: datetime) -> None:
+    """The robot's report in the event log, as it was sent."""
     events.log(
         session,
         at=now,
         source="robot",
-        kind=f"robot_{report.type}",
+        kind=kind,
         robot_id=robot.id,
         trip_id=robot.trip_id,
         data=report.model_dump(mode="json"),
     )
-    trip = trips.current_trip(session, robot)
-    leg = trips.current_leg(trip) if trip else None
-    if report.type in ("docked", "undocked"):
-        robot.docked = report.type == "docked"
-    if leg is not None and report.type == "undocked" and leg.kind == "pickup":
-        trips.mark_moving(session=session, trip=trip, now=now)
-    if (
-        leg is not None
-        and report.type == "docked"
-        and leg.status in trips.UNDER_WAY
-        and (report.node or robot.last_beacon) == leg.to_node
-    ):
-        trips.arrive(session=session, trip=trip, now=now)
-    publish_robot(session, robot)
-    session.commit()
 
 
 def get(*, session: Session, robot_id: int) -> Robot:
@@ -219,13 +193,6 @@ def get(*, session: Session, robot_id: int) -> Robot:
 def list_all(*, session: Session) -> list[Robot]:
     """Every robot, by id."""
     return list(session.scalars(select(Robot).order_by(Robot.id)))
-
-
-def _move_to(robot: Robot, beacon: str) -> None:
-    """Notes the robot's new closest beacon, keeping the one before it for its heading."""
-    if robot.last_beacon != beacon:
-        robot.previous_beacon = robot.last_beacon
-        robot.last_beacon = beacon
 
 
 def _fail(session: Session, trip, reason: str, now: datetime) -> None:

@@ -4,22 +4,22 @@ and the delivery's steps) read in a few queries, changed in memory by the transi
 a few statements with their log entries; the stream messages go to `publish` as they happen.
 
 This is the one implementation of those transitions: the ORM services (`trips.py`) call it
-after flushing their own changes and expire what it changed. Built on the ORM's unit of work,
-a transition held the database (SQLite's one connection) and the interpreter's lock for 5 to
-30 ms under load, and robots' beacons waited behind it.
+after flushing their own changes and expire what it changed (a few statements per transition,
+not the ORM's unit of work, so that it holds the database only briefly).
 
 The caller holds the robot's row (every robot call locks it first, then its trip's rows)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from datetime import datetime, timedelta
+from datetime import datetime
 from types import SimpleNamespace
 from typing import Any
 
 from sqlalchemy import bindparam, insert, select, update
 from sqlalchemy.engine import Connection
 
+from server.domain.trip import current_leg, dwell_over
 from server.models import Delivery, DeliveryStep, Event, Leg, Robot, Trip
 from server.schemas import delivery_read, robot_row_message, trip_read
 from server.services.maps import MapView
@@ -31,7 +31,7 @@ Publish = Callable[[str, dict[str, Any]], None]  # a stream message queued for a
 _ROBOTS, _DELIVERIES, _STEPS = Robot.__table__, Delivery.__table__, DeliveryStep.__table__
 _TRIPS, _LEGS, _EVENTS = Trip.__table__, Leg.__table__, Event.__table__
 _LEG_FIELDS = ("status", "route", "started_at", "arrived_at", "done_at")
-_ROBOT_FIELDS = ("trip_id", "watch_state", "docked", "last_beacon")
+_ROBOT_FIELDS = ("trip_id", "docked", "last_beacon")
 _DELIVERY_FIELDS = ("status", "updated_at", "reason", "robot_id", "trip_id")
 _TRIP_FIELDS = ("status", "ended_at", "reason")
 _UPDATE_LEG = (
@@ -95,7 +95,6 @@ class TripChange:
     def start_leg(self, leg: Any, view: MapView) -> None:
         """Starts a leg from where the robot is; a robot already at its dock arrives at once."""
         leg.status, leg.started_at = "active", self.now
-        self.robot["watch_state"] = leg.kind == "pickup"  # its first move: `picking_up`
         here = self.robot["last_beacon"]
         if here is not None:
             leg.route = view.topology.route(here, leg.to_node)
@@ -109,16 +108,13 @@ class TripChange:
         """The robot set off on its pickup leg: the delivery is being picked up."""
         if self.delivery["status"] == "assigned":
             self.delivery_status("picking_up")
-        leg = self.current_leg()
-        if leg is not None and leg.status == "active":
-            self.robot["watch_state"] = False
 
     def arrive(self) -> None:
         """The robot docked at its leg's destination: it waits for loading or receipt, or
         (back home) the trip ends."""
         leg = self.current_leg()
         leg.status, leg.arrived_at = "arrived", self.now
-        self.robot.update(docked=True, last_beacon=leg.to_node, watch_state=False)
+        self.robot.update(docked=True, last_beacon=leg.to_node)
         if leg.kind == "pickup":
             self.mark_moving()
             self.delivery_status("awaiting_load")
@@ -152,7 +148,7 @@ class TripChange:
     def apply_dwell(self, view: MapView, settings: Settings) -> None:
         """In simulation, confirms loading or receipt once the configured dwell has passed."""
         leg = self.current_leg()
-        if not dwell_over(leg, self.now, settings):
+        if not dwell_over(leg, self.now, settings.load_dwell_s, settings.receipt_dwell_s):
             return
         if leg.kind == "pickup":
             self.loaded(view, source="server")
@@ -163,15 +159,10 @@ class TripChange:
         """Ends the trip (done or aborted); its robot is free again."""
         self.trip.status, self.trip.ended_at, self.trip.reason = status, self.now, reason
         if self.robot["trip_id"] == self.trip.id:
-            self.robot.update(trip_id=None, watch_state=False)
+            self.robot["trip_id"] = None
             self.publish_robot()
         self.log(f"trip_{status}", {"reason": reason}, robot_id=self.trip.robot_id)
         self.publish_trip()
-
-    def requeue(self, reason: str) -> None:
-        """Puts undelivered mail back in the queue, with the reason."""
-        self.delivery.update(robot_id=None, trip_id=None)
-        self.delivery_status("queued", reason=reason)
 
     def delivery_status(self, status: str, reason: str | None = None, source="server") -> None:
         """As `status.set_delivery_status`: the status, its step, its log entry, its message."""
@@ -227,19 +218,6 @@ class TripChange:
         if self.entries:
             run(insert(_EVENTS), self.entries)
         self.new_steps, self.entries = [], []
-
-
-def current_leg(trip: Any) -> Any:
-    """The leg of a trip (a row or an ORM object) started and not yet done, or None."""
-    return next((leg for leg in trip.legs if leg.status not in ("pending", "done")), None)
-
-
-def dwell_over(leg: Any, now: datetime, settings: Settings) -> bool:
-    """Whether a leg waits at its dock and its configured dwell has run out (simulation)."""
-    if leg is None or leg.status != "arrived" or leg.arrived_at is None:
-        return False
-    dwell = settings.load_dwell_s if leg.kind == "pickup" else settings.receipt_dwell_s
-    return dwell is not None and now >= leg.arrived_at + timedelta(seconds=dwell)
 
 
 def _row(connection: Connection, table: Any, row_id: int) -> dict[str, Any]:

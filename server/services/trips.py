@@ -8,32 +8,29 @@ from datetime import datetime
 
 from sqlalchemy.orm import Session, selectinload
 
-from server.assignment import choose_delivery
+from server.domain.assignment import choose_delivery
+from server.domain.robot import TripStep
+from server.domain.trip import current_leg, dwell_over, is_under_way
 from server.models import Delivery, Leg, Robot, Trip
 from server.protocol import LegInfo, TripNone, TripStart
 from server.services import dispatch, events
 from server.services.maps import MapView
 from server.services.status import set_delivery_status
-from server.services.trip_change import TripChange, current_leg, dwell_over
+from server.services.trip_change import TripChange
 from server.settings import Settings
-
-UNDER_WAY = ("active", "docking")
 
 
 def request_trip(
     *, session: Session, robot: Robot, view: MapView, now: datetime, settings: Settings
 ) -> TripStart | TripNone:
     """The robot's next leg: the one under way, the next one once it may start, or a new trip."""
-    answer = _next_leg(session, robot, view, now, settings)
-    session.commit()
-    return answer
+    return _next_leg(session, robot, view, now, settings)
 
 
 def _next_leg(
     session: Session, robot: Robot, view: MapView, now: datetime, settings: Settings
 ) -> TripStart | TripNone:
     waiting = TripNone(retry_after_s=settings.retry_after_s)
-    session.refresh(robot, with_for_update=True)
     trip = current_trip(session, robot)
     if trip is not None:
         leg = current_leg(trip)
@@ -42,10 +39,10 @@ def _next_leg(
         apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
         leg = current_leg(trip)
         if trip.status == "active":
-            return _start_answer(trip, leg) if leg and leg.status in UNDER_WAY else waiting
+            return _start_answer(trip, leg) if is_under_way(leg) else waiting
     trip = assign(session=session, robot=robot, view=view, now=now)
     leg = current_leg(trip) if trip else None
-    return _start_answer(trip, leg) if leg and leg.status in UNDER_WAY else waiting
+    return _start_answer(trip, leg) if is_under_way(leg) else waiting
 
 
 def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> Trip | None:
@@ -90,9 +87,19 @@ def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
     return started
 
 
+def take_step(*, session: Session, trip: Trip | None, step: TripStep, now: datetime) -> None:
+    """Moves the trip on as a robot's report says (`server/domain/robot.py`), if it does."""
+    if step == "mark_moving":
+        mark_moving(session=session, trip=trip, now=now)
+    elif step == "arrive":
+        arrive(session=session, trip=trip, now=now)
+
+
 def mark_moving(*, session: Session, trip: Trip, now: datetime) -> None:
-    """The robot set off on its pickup leg: the delivery is being picked up."""
-    _change(session, trip, now, lambda change: change.mark_moving())
+    """The robot set off on its pickup leg: the delivery is being picked up (once)."""
+    delivery = session.get(Delivery, trip.delivery_id)
+    if delivery is not None and delivery.status == "assigned":
+        _change(session, trip, now, lambda change: change.mark_moving())
 
 
 def arrive(*, session: Session, trip: Trip, now: datetime) -> None:
@@ -116,7 +123,7 @@ def apply_dwell(
     *, session: Session, trip: Trip, now: datetime, settings: Settings, view: MapView
 ) -> None:
     """In simulation, confirms loading or receipt once the configured dwell has passed."""
-    if dwell_over(current_leg(trip), now, settings):
+    if dwell_over(current_leg(trip), now, settings.load_dwell_s, settings.receipt_dwell_s):
         _change(session, trip, now, lambda change: change.apply_dwell(view, settings))
 
 

@@ -3,6 +3,7 @@ the real app with a virtual clock, and an httpx client speaking to it over the A
 
 from __future__ import annotations
 
+import asyncio
 import os
 import shutil
 import uuid
@@ -15,7 +16,7 @@ import httpx
 import psycopg
 import pytest
 
-from server.app import create_app
+from server.app import create_app, run_sweep
 from server.migrate import upgrade
 from server.services import maps, robots, staff
 from server.settings import Settings
@@ -94,7 +95,7 @@ def clock() -> FakeClock:
 
 @pytest.fixture
 def settings(db_url) -> Settings:
-    """Settings for a test: its database, no background sweep (reads run the checks)."""
+    """Settings for a test: its database, no background sweep (tests run it: `Hermes.sweep`)."""
     return Settings(
         database_url=db_url, background_sweep=False, heartbeat_timeout_s=10.0, db_pool_size=5
     )
@@ -171,6 +172,10 @@ class Hermes:
         response = await self.client.get(f"/api/v1/deliveries/{delivery_id}", headers=self.staff)
         assert response.status_code == 200, response.text
         return response.json()
+
+    async def sweep(self) -> int:
+        """One pass of the background sweep (offline robots, dwells), as its task runs it."""
+        return await asyncio.to_thread(run_sweep, self.app)
 
     async def staff_post(self, path: str, body: dict | None = None) -> httpx.Response:
         return await self.client.post(path, json={} if body is None else body, headers=self.staff)

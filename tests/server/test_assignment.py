@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from datetime import UTC, datetime, timedelta
 
-from server.assignment import IdleRobot, QueuedDelivery, choose_delivery, queue_order
+from server.domain.assignment import IdleRobot, QueuedDelivery, choose_delivery, queue_order
 
 T0 = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
 POSITIONS = {"west": 0.0, "middle": 50.0, "east": 100.0}
@@ -72,7 +72,7 @@ def test_ties_go_to_the_lower_robot_id():
 
 
 def test_match_pairs_the_whole_queue_without_giving_a_robot_twice():
-    from server.assignment import match
+    from server.domain.assignment import match
 
     robots = [IdleRobot(1, "west"), IdleRobot(2, "east")]
     queue = [

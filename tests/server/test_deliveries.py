@@ -101,6 +101,8 @@ async def test_dwell_times_confirm_loading_and_receipt_in_simulation(hermes):
     assert (await hermes.beacon(robot, "B1"))["instruction"] == "dock"
     assert (await hermes.request_trip(robot))["instruction"] == "none"  # asking = docked
     hermes.clock.advance(3.0)
+    assert (await hermes.delivery(delivery["id"]))["status"] == "awaiting_receipt"  # reads
+    await hermes.sweep()  # change nothing: the sweep confirms the receipt
     final = await hermes.delivery(delivery["id"])
     assert final["status"] == "delivered"
     assert [s["status"] for s in final["steps"]][-3:] == [

@@ -7,7 +7,7 @@ import asyncio
 import httpx
 from sqlalchemy import select
 
-from server.app import create_app, run_sweep
+from server.app import create_app
 from server.models import Event, Trip
 from tests.server.test_bad_input import assert_error
 
@@ -25,9 +25,13 @@ async def test_a_silent_robot_goes_offline_and_its_mail_goes_back_to_the_queue(h
     robot, delivery, start = await _robot_on_pickup_leg(hermes)
     await hermes.beacon(robot, "I1")
     hermes.clock.advance(9.0)
+    assert await hermes.sweep() == 0
     listing = await hermes.client.get("/api/v1/robots", headers=hermes.staff)
     assert listing.json()[0]["online"] is True  # within the 10 s timeout
     hermes.clock.advance(2.0)
+    listing = await hermes.client.get("/api/v1/robots", headers=hermes.staff)
+    assert listing.json()[0]["online"] is True  # a read changes nothing: the sweep does
+    assert await hermes.sweep() == 1
     listing = await hermes.client.get("/api/v1/robots", headers=hermes.staff)
     assert listing.json()[0]["online"] is False and listing.json()[0]["state"] == "offline"
     after = await hermes.delivery(delivery["id"])
@@ -44,7 +48,7 @@ async def test_a_silent_robot_goes_offline_and_its_mail_goes_back_to_the_queue(h
 async def test_a_robot_that_comes_back_is_idle_and_can_take_the_mail_again(hermes):
     robot, delivery, _start = await _robot_on_pickup_leg(hermes)
     hermes.clock.advance(30.0)
-    await hermes.client.get("/api/v1/robots", headers=hermes.staff)
+    await hermes.sweep()
     assert (await hermes.beacon(robot, "I1"))["instruction"] == "none"  # its trip is gone
     me = (await hermes.client.get(f"/api/v1/robots/{robot.id}", headers=hermes.staff)).json()
     assert me["online"] is True and me["state"] == "idle" and me["trip_id"] is None
@@ -69,11 +73,11 @@ async def test_the_background_sweep_finds_silent_robots(settings, clock):
                 json=body,
                 headers={"Authorization": f"Bearer {robot[1]}"},
             )
+        assert _online(app, robot[0])
         clock.advance(60.0)
-        async with asyncio.timeout(10):
+        async with asyncio.timeout(10):  # no request is made: the sweep's task finds it
             while _online(app, robot[0]):
                 await asyncio.sleep(0.01)
-    assert run_sweep  # the function the task runs is the one tests call directly
 
 
 def _make_robot(app, clock):

@@ -28,7 +28,7 @@ def test_sqlite_upgrade_from_empty_matches_the_models(tmp_path):
     url = f"sqlite:///{tmp_path / 'empty.db'}"
     assert current_revision(url) is None
     upgrade(url)
-    assert current_revision(url) == "0002"
+    assert current_revision(url) == "0003"
     assert _differences(url) == []
     tables = set(inspect(create_engine(url)).get_table_names())
     assert {"robots", "deliveries", "trips", "legs", "events", "tunnel_maps"} <= tables
@@ -40,7 +40,7 @@ def test_postgres_upgrade_from_empty_matches_the_models():
     pg_admin(f'CREATE DATABASE "{name}"')
     try:
         upgrade(pg_url(name))
-        assert current_revision(pg_url(name)) == "0002"
+        assert current_revision(pg_url(name)) == "0003"
         assert _differences(pg_url(name)) == []
     finally:
         pg_admin(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
@@ -59,3 +59,25 @@ def test_the_comparison_does_see_a_difference(tmp_path):
         diffs = compare_metadata(MigrationContext.configure(connection), extra)
     engine.dispose()
     assert [d[0] for d in diffs] == ["add_table"]
+
+
+def test_dropping_watch_state_keeps_the_robots(tmp_path):
+    """0003 rebuilds SQLite's robots table without the column; the robots are still there."""
+    from sqlalchemy import text
+
+    url = f"sqlite:///{tmp_path / 'old.db'}"
+    upgrade(url, "0002")
+    engine = create_engine(url)
+    with engine.begin() as connection:
+        connection.execute(
+            text(
+                "INSERT INTO robots (name, token_hash, created_at, online, docked, watch_state)"
+                " VALUES ('r1', 'h', '2026-01-01 00:00:00', 0, 1, 1)"
+            )
+        )
+    upgrade(url)
+    with engine.connect() as connection:
+        rows = connection.execute(text("SELECT name, docked FROM robots")).all()
+    columns = {c["name"] for c in inspect(engine).get_columns("robots")}
+    engine.dispose()
+    assert rows == [("r1", 1)] and "watch_state" not in columns

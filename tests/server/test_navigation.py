@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from server.navigation import NoRoute, decide, turn
-from server.routing import TunnelEdge, build_topology
+from server.domain.navigation import NoRoute, decide, turn
+from server.domain.routing import TunnelEdge, build_topology
 from sim.tunnel_map import load_map, shipped_map_path
 
 

@@ -10,10 +10,10 @@ import httpx
 import pytest
 
 from server.app import create_app
+from server.runtime.fanout import MAX_PAYLOAD, StreamFanout, payloads
+from server.runtime.stream import EventBus
 from server.services import staff
 from server.settings import Settings
-from server.stream import EventBus
-from server.stream_fanout import MAX_PAYLOAD, StreamFanout, payloads
 from tests.server.conftest import Hermes, load_test_maze
 
 PG_ONLY = pytest.mark.parametrize(
@@ -105,8 +105,9 @@ async def test_fanout_is_postgres_only(tmp_path, sqlite_template, clock, caplog)
 
     path = tmp_path / "hermes.db"
     shutil.copyfile(sqlite_template, path)
-    settings = Settings(database_url=f"sqlite:///{path}", background_sweep=False,
-                        stream_fanout=True)
+    settings = Settings(
+        database_url=f"sqlite:///{path}", background_sweep=False, stream_fanout=True
+    )
     app = create_app(settings, clock=clock)
     with caplog.at_level(logging.WARNING, logger="hermes.server"):
         async with app.router.lifespan_context(app):

@@ -1,5 +1,5 @@
-"""`request_trip` from a robot on a trip: the lean path answers what changes nothing (the same
-leg, `none` at a dock), and the next request sees every change made to the trip meanwhile."""
+"""`request_trip` from a robot on a trip: asking again changes nothing (the same leg, `none` at
+a dock), and the next request sees every change made to the trip meanwhile."""
 
 from __future__ import annotations
 
@@ -45,6 +45,7 @@ async def test_a_cancellation_is_seen_by_the_next_request(hermes):
 async def test_a_requeue_is_seen_by_the_next_request(hermes):
     robot, delivery, start = await _on_a_pickup(hermes)
     hermes.clock.advance(11.0)  # past the heartbeat timeout: offline, the mail requeued
+    await hermes.sweep()
     listed = await hermes.client.get("/api/v1/robots", headers=hermes.staff)
     assert listed.json()[0]["online"] is False
     assert (await hermes.delivery(delivery["id"]))["status"] == "queued"
@@ -57,7 +58,7 @@ async def test_waiting_at_the_dock_is_none_until_staff_confirm(hermes):
     robot, delivery, _start = await _on_a_pickup(hermes)
     await hermes.beacon(robot, "I1")
     assert (await hermes.beacon(robot, "B2"))["instruction"] == "dock"
-    first = await hermes.request_trip(robot)  # docking: the full path makes it arrive
+    first = await hermes.request_trip(robot)  # docking: asking makes it arrive
     assert first == {"instruction": "none", "retry_after_s": 2.0}
     assert (await hermes.delivery(delivery["id"]))["status"] == "awaiting_load"
     hermes.clock.advance(60.0)

@@ -42,11 +42,6 @@ class EventBus:
         """How many streams are listening."""
         return len(self._subscribers)
 
-    @property
-    def has_audience(self) -> bool:
-        """Whether a message published now reaches anyone (here, or other server processes)."""
-        return bool(self._subscribers) or self.forward is not None
-
     def publish(self, messages: list[Message]) -> None:
         """Hands messages to every subscriber (and the other processes); any thread may call it."""
         forward = self.forward

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from server.routing import Topology
+from server.domain.routing import Topology
 
 SIDES = ("north", "east", "south", "west")  # clockwise
 # Quarter turns clockwise from the entry side to the exit side -> the manoeuvre.

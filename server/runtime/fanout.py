@@ -25,7 +25,7 @@ import uuid
 import psycopg
 from sqlalchemy.engine import make_url
 
-from server.stream import EventBus, Message
+from server.runtime.stream import EventBus, Message
 
 log = logging.getLogger("server.stream")
 
@@ -36,9 +36,7 @@ _RETRY_S = 1.0
 
 def conninfo(database_url: str) -> str:
     """A libpq connection string for a SQLAlchemy PostgreSQL URL."""
-    return make_url(database_url).set(drivername="postgresql").render_as_string(
-        hide_password=False
-    )
+    return make_url(database_url).set(drivername="postgresql").render_as_string(hide_password=False)
 
 
 def payloads(origin: str, messages: list[Message]) -> list[str]:
@@ -74,8 +72,7 @@ class StreamFanout:
         self._listening = threading.Event()
         self._threads = [
             threading.Thread(target=self._send_forever, name="hermes-fanout-send", daemon=True),
-            threading.Thread(target=self._listen_forever, name="hermes-fanout-listen",
-                             daemon=True),
+            threading.Thread(target=self._listen_forever, name="hermes-fanout-listen", daemon=True),
         ]
 
     def start(self, timeout_s: float = 10.0) -> None:
@@ -84,8 +81,7 @@ class StreamFanout:
         for thread in self._threads:
             thread.start()
         if not self._listening.wait(timeout_s):
-            log.warning("stream fan-out: not listening after %.0f s; retrying meanwhile",
-                        timeout_s)
+            log.warning("stream fan-out: not listening after %.0f s; retrying meanwhile", timeout_s)
 
     def forward(self, messages: list[Message]) -> None:
         """Queues this process's messages for the other processes (any thread)."""

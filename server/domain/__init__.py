@@ -1,0 +1,1 @@
+"""Pure rules of the domain: routing, navigation, assignment, robots and trips (no database)."""

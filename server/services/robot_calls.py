@@ -43,7 +43,8 @@ def run_batch(session: Session, map_cache: MapCache, calls: list[Call]) -> list[
     except DomainError as exc:  # no map yet
         return [exc] * len(calls)
     found = load_robots(session, [c.robot_id for c in calls if c.robot_id is not None])
-    outcomes = [_apply(session, view, call, found) for call in calls]
+    with session.no_autoflush:  # one flush at the commit (rules that run SQL flush first)
+        outcomes = [_apply(session, view, call, found) for call in calls]
     session.commit()
     return outcomes
 

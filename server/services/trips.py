@@ -8,7 +8,7 @@ from datetime import datetime
 
 from sqlalchemy.orm import Session, selectinload
 
-from server.domain.assignment import choose_delivery
+from server.domain.assignment import match
 from server.domain.robot import TripStep
 from server.domain.trip import current_leg, dwell_over, is_under_way
 from server.models import Delivery, Leg, Robot, Trip
@@ -18,6 +18,8 @@ from server.services.maps import MapView
 from server.services.status import set_delivery_status
 from server.services.trip_change import TripChange
 from server.settings import Settings
+
+MATCHING = "hermes_matching"  # the session's matching of queued deliveries and idle robots
 
 
 def request_trip(
@@ -46,35 +48,43 @@ def _next_leg(
 
 
 def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> Trip | None:
-    """Gives the asking robot (locked by the caller) the queued delivery it is nearest to, if
-    any; never one taken."""
-    session.flush()
+    """Gives the asking robot (locked by the caller) the queued delivery the matching gives it,
+    if any; never one taken. The matching is made once per session (a batch of robot calls:
+    its idle robots share it), and again for a robot it did not consider."""
+    matching = session.info.get(MATCHING)
+    if matching is None or (matching[0] is not None and robot.id not in matching[0]):
+        matching = session.info[MATCHING] = _matching(session, view)
+    delivery_id = matching[1].pop(robot.id, None)
+    if delivery_id is None:
+        return None
+    connection = session.connection()
+    delivery = dispatch.claim_queued(connection, delivery_id)
+    if delivery is None:  # taken meanwhile: the robot's next request is matched again
+        return None
+    row = {column.name: getattr(robot, column.name) for column in Robot.__table__.c}
+    publish = functools.partial(events.publish, session)
+    trip_id = dispatch.start_trip(connection, row, delivery, view=view, now=now, publish=publish)
+    session.expire(robot)  # its row changed under the ORM
+    return session.get(Trip, trip_id, options=[selectinload(Trip.legs)])
+
+
+def _matching(session: Session, view: MapView) -> tuple[set[int] | None, dict[int, int]]:
+    """The idle robots considered (None: all, with nothing queued), and the delivery each is
+    matched with (by robot)."""
+    events.flush(session)  # the robots' signs of life count: a robot back online is idle
     connection = session.connection()
     candidates = dispatch.queued(connection, view)
     if not candidates:
-        return None
+        return None, {}
     idle = dispatch.idle_robots(connection)
-    while candidates:
-        chosen = choose_delivery(robot.id, candidates, idle, view.topology.distance)
-        if chosen is None:
-            return None
-        delivery = dispatch.claim_queued(connection, chosen)
-        if delivery is not None:
-            row = {column.name: getattr(robot, column.name) for column in Robot.__table__.c}
-            publish = functools.partial(events.publish, session)
-            trip_id = dispatch.start_trip(
-                connection, row, delivery, view=view, now=now, publish=publish
-            )
-            session.expire(robot)  # its row changed under the ORM
-            return session.get(Trip, trip_id, options=[selectinload(Trip.legs)])
-        candidates = [c for c in candidates if c.id != chosen]
-    return None
+    pairs = match(candidates, idle, view.topology.distance)
+    return {r.id for r in idle}, {robot_id: delivery_id for delivery_id, robot_id in pairs}
 
 
 def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
     """Assigns queued deliveries to idle robots at once (after a submission); returns how many.
     Its stream messages go out with the session's commit, unless it fails."""
-    session.flush()
+    events.flush(session)
     messages: list[tuple[str, dict]] = []
     started = dispatch.dispatch_queue(
         session.connection(),
@@ -136,13 +146,19 @@ def _change(
     session: Session, trip: Trip, now: datetime, transition: Callable[[TripChange], None]
 ) -> None:
     """Runs a transition of `trip_change.py` on the trip's rows, after this session's own
-    changes are flushed; the session's objects are expired (they reload as changed)."""
-    session.flush()
+    changes are flushed; the session's objects of those rows are expired (they reload as
+    changed), the others (a batch's other robots) are left as they are."""
+    events.flush(session)
     publish = functools.partial(events.publish, session)
     change = TripChange.load(session.connection(), trip.id, now=now, publish=publish)
     transition(change)
     change.store()
-    session.expire_all()
+    rows = [(Robot, change.robot["id"]), (Trip, trip.id), (Delivery, change.delivery["id"])]
+    rows += [(Leg, leg.id) for leg in change.trip.legs if getattr(leg, "id", None) is not None]
+    for cls, row_id in rows:
+        held = session.identity_map.get(session.identity_key(cls, row_id))
+        if held is not None:
+            session.expire(held)
 
 
 def requeue(*, session: Session, delivery: Delivery, now: datetime, reason: str) -> None:

@@ -12,7 +12,7 @@ from datetime import datetime
 from typing import Any
 
 from sqlalchemy import select
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session, joinedload
 
 from server.models import Delivery, Robot, Trip
 from server.services import robots
@@ -78,8 +78,8 @@ def load_robots(session: Session, ids: list[int]) -> dict[int, Robot]:
     trip_ids = {robot.trip_id for robot in found.values() if robot.trip_id is not None}
     if trip_ids:
         trips = session.scalars(
-            select(Trip).where(Trip.id.in_(trip_ids)).options(selectinload(Trip.legs))
-        ).all()
+            select(Trip).where(Trip.id.in_(trip_ids)).options(joinedload(Trip.legs))
+        ).unique().all()
         delivery_ids = {trip.delivery_id for trip in trips}
         deliveries = session.scalars(select(Delivery).where(Delivery.id.in_(delivery_ids))).all()
         session.info[LOADED] = (trips, deliveries)

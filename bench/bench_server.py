@@ -7,10 +7,14 @@ per second and p50/p99 latency per call, both as the robot sees it and as the ap
 (so the load process's own delays show), the CPU used by the server, by the load process and by
 the whole 2-core machine, the submit-to-assigned latency, and, in a saturation run at the
 largest fleet, the throughput of `state` beside a bare FastAPI endpoint served by the same
-process. Targets (issue 4): beacon p99 <= 20 ms at 500 robots; state >= 50% of the bare endpoint.
+process. Each round starts with the machine floor (bench/machine_floor.py: a raw ASGI app that
+does nothing), and the targets are read against it (issue 12): at 500 robots, beacon p99 as the
+robot sees it <= floor p99 + 10 ms and <= 10 ms in the app; state throughput >= 100% of the
+bare endpoint; submit to assigned p99 <= floor p99 + 30 ms.
 
     .venv/bin/python bench/bench_server.py            # full run (several minutes)
     .venv/bin/python bench/bench_server.py --quick    # shorter runs, fewer levels
+    .venv/bin/python bench/bench_server.py --save a.json ...; ... --pool a.json b.json
 """
 
 from __future__ import annotations
@@ -130,6 +134,9 @@ def parse_args() -> argparse.Namespace:
         help="seconds of the machine floor (bench/machine_floor.py: a raw ASGI app that does "
         "nothing, under uvicorn) measured before each round of levels (default 30; 0 skips)",
     )  # fmt: skip
+    add("--save", help="also write the run's figures to this JSON file (for --pool)")
+    add("--pool", nargs="+", metavar="FILE",
+        help="print the report of saved runs pooled (from --save), measuring nothing")  # fmt: skip
     add("--seed", type=int, default=7)
     for hidden in ("--db", "--setup", "--phase"):
         add(hidden, help=argparse.SUPPRESS)
@@ -145,6 +152,8 @@ def main() -> None:
         return serve(args.db, args.port)
     if args.role == "load":
         return load_main(args)
+    if args.pool:
+        return report(*pool_saved(args.pool))
     if args.quick:
         args.robots, args.duration, args.warmup, args.saturation_duration = [10, 100], 8.0, 3.0, 4.0
     # stopped by a signal, the run still stops its server and drops its database
@@ -166,7 +175,27 @@ def main() -> None:
                 if saturation is not None:
                     saturations[backend] = saturation
     levels = [(backend, robots, fleets) for (backend, robots), fleets in runs.items()]
+    if args.save:
+        saved = {"levels": levels, "saturations": saturations, "floors": floors}
+        Path(args.save).write_text(json.dumps(saved))
     report(levels, saturations, floors)
+
+
+def pool_saved(paths: list[str]) -> tuple[list, dict, list]:
+    """The runs of several saved files as one: each level's fleets together, the floors of
+    every round, each backend's saturation averaged over the files."""
+    levels, saturations, floors = defaultdict(list), defaultdict(list), []
+    for path in paths:
+        saved = json.loads(Path(path).read_text())
+        for backend, robots, fleets in saved["levels"]:
+            levels[backend, robots] += fleets
+        for backend, sat in saved["saturations"].items():
+            saturations[backend].append(sat)
+        floors += saved["floors"]
+    mean = {b: {k: sum(s[k] for s in sats) / len(sats) for k in ("bare", "state")}
+            | {"bare_cpu": sats[0]["bare_cpu"], "state_cpu": sats[0]["state_cpu"]}
+            for b, sats in saturations.items()}  # fmt: skip
+    return [(b, r, f) for (b, r), f in levels.items()], mean, floors
 
 
 if __name__ == "__main__":

@@ -6,7 +6,10 @@ import statistics
 from collections import defaultdict
 
 CALLS = ("state", "beacon", "request_trip", "events", "submit", "(bare)")
-BEACON_P99_MS, STATE_SHARE = 20.0, 0.50  # the issue's targets
+# the targets (issue 12), at 500 robots: beacon p99 as the robot sees it <= the machine floor's
+# p99 + 10 ms, in the app <= 10 ms; state throughput >= the bare FastAPI endpoint's; submit to
+# assigned p99 <= the floor's p99 + 30 ms
+BEACON_OVER_FLOOR_MS, BEACON_IN_APP_MS, STATE_SHARE, ASSIGNED_OVER_FLOOR_MS = 10.0, 10.0, 1.0, 30.0
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -123,40 +126,48 @@ def window_summary(latencies: list[float]) -> str:
 def _targets(
     runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict], floors
 ) -> None:
-    """One line per target and backend: met or missed, with the figure."""
+    """One line per target and backend at 500 robots: the figure, its bound, met or missed."""
     print()
+    floor = percentile([x for f in floors for x in f], 99) * 1000 if floors else None
+    if floor is not None:
+        print(f"machine floor p99, all rounds pooled: {floor:.1f} ms")
     for backend, robots, fleets in runs:
         fleet = pooled(fleets)
-        beacons = fleet["samples"].get("beacon", [])
-        if robots == 500 and beacons:
-            p99 = percentile(beacons, 99) * 1000
-            verdict = "met" if p99 <= BEACON_P99_MS else "MISSED"
-            in_app = percentile(fleet["app"]["beacon"], 99) * 1000
-            verdict += f" (in the app: {in_app:.1f} ms)"
-            if len(fleets) > 1:
-                each = ", ".join(
-                    f"{percentile(f['samples']['beacon'], 99) * 1000:.1f}"
-                    f"/{percentile(f['app']['beacon'], 99) * 1000:.1f}"
-                    for f in fleets
-                )
-                verdict += (
-                    f"; {len(beacons)} beacons in {len(fleets)} runs, each run's p99 "
-                    f"(robot/app): {each}"
-                )
-            bare = fleet["samples"].get("(bare)", [])
-            stall = fleet["samples"].get("(machine stall)", [])
-            noise = f"bare endpoint beside it: p99 {_ms(bare, 99).strip()} ms" if bare else ""
-            if stall:
-                noise += f"; an idle thread woke late by p99 {_ms(stall, 99).strip()} ms"
-            if floors:
-                each = ", ".join(f"{percentile(f, 99) * 1000:.1f}" for f in floors)
-                noise += f"; machine floor p99 {each} ms"
-            noise = f" ({noise.lstrip('; ')})" if noise else ""
-            print(
-                f"target {backend:9} beacon p99 at 500 robots <= 20 ms: {p99:.1f} ms, "
-                f"{verdict}{noise}"
-            )
+        if robots != 500 or not fleet["samples"].get("beacon"):
+            continue
+        runs_note = f" ({len(fleets)} runs pooled)" if len(fleets) > 1 else ""
+        beacon = percentile(fleet["samples"]["beacon"], 99) * 1000
+        in_app = percentile(fleet["app"]["beacon"], 99) * 1000
+        if floor is not None:
+            _verdict(backend, "beacon p99 (robot)", beacon, floor + BEACON_OVER_FLOOR_MS,
+                     f"floor + {BEACON_OVER_FLOOR_MS:g} ms", runs_note)  # fmt: skip
+        _verdict(backend, "beacon p99 (in app)", in_app, BEACON_IN_APP_MS, "", runs_note)
+        assigned = _assigned_p99(fleet)
+        if floor is not None and assigned is not None:
+            _verdict(backend, "submit->assigned p99", assigned, floor + ASSIGNED_OVER_FLOOR_MS,
+                     f"floor + {ASSIGNED_OVER_FLOOR_MS:g} ms", runs_note)  # fmt: skip
     for backend, sat in saturations.items():
         share = sat["state"] / sat["bare"]
         verdict = "met" if share >= STATE_SHARE else "MISSED"
-        print(f"target {backend:9} state >= 50% of bare: {share * 100:.0f}%, {verdict}")
+        print(f"target {backend:9} state throughput {share * 100:.0f}% of the bare FastAPI "
+              f"endpoint (>= {STATE_SHARE * 100:.0f}%): {verdict}")  # fmt: skip
+
+
+def _assigned_p99(fleet: dict) -> float | None:
+    """Submit to assigned, p99 in ms: the submit call's own p99 for the deliveries it assigned
+    (its answer comes once they are), the wait for the others; the larger of the two."""
+    waits = fleet["submit_to_assigned"]
+    if not waits:
+        return None
+    later = [w for w in waits if w > 0]
+    submit = fleet["samples"].get("submit", [])
+    figures = [percentile(submit, 99)] if submit and len(later) < len(waits) else []
+    figures += [percentile(later, 99)] if later else []
+    return max(figures) * 1000
+
+
+def _verdict(backend: str, name: str, value: float, bound: float, how: str, note: str) -> None:
+    verdict = "met" if value <= bound else "MISSED"
+    bound_text = f"{bound:.1f} ms" + (f" = {how}" if how else "")
+    print(f"target {backend:9} {name} at 500 robots: {value:.1f} ms <= {bound_text}: "
+          f"{verdict}{note} (ratio {value / bound:.2f})")  # fmt: skip

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
-from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
 from server.deps import NowDep, SettingsDep, StaffDep, ViewDep
@@ -18,20 +17,12 @@ router = APIRouter(tags=["deliveries"], responses=ERRORS)
 
 
 @router.post("/deliveries", response_model=DeliveryRead, status_code=201)
-async def submit(
-    body: DeliveryCreate,
-    request: Request,
-    _who: StaffDep,
-    session: SessionDep,
-    view: ViewDep,
-    now: NowDep,
-):
+async def submit(body: DeliveryCreate, request: Request, _who: StaffDep, now: NowDep):
     """Queues a delivery between two buildings joined by open tunnels (the answer says
-    `queued`); an idle robot is assigned right after, by the robots' writer."""
-    args = {"session": session, "request": body, "view": view, "now": now}
-    queued = delivery_read(await run_in_threadpool(lambda: deliveries.submit(**args)))
-    await request.app.state.robot_writer.run(Call(deliveries.dispatch, now))
-    return queued
+    `queued`); an idle robot is assigned right after. Both are written by the robots' writer,
+    which writes the robots' rows: the submission never waits for them, nor they for it."""
+    job = Call(deliveries.submit_and_dispatch, now, kwargs={"request": body})
+    return await request.app.state.robot_writer.run(job)
 
 
 @router.get("/deliveries", response_model=list[DeliveryRead])

@@ -57,7 +57,7 @@ class RobotWriter:
             while self._waiting:
                 count = min(MAX_BATCH, len(self._waiting))
                 batch = [self._waiting.popleft() for _ in range(count)]
-                for part in beacons_first(batch):
+                for part in parts(batch):
                     if part:
                         calls = [call for call, _future in part]
                         outcomes = await loop.run_in_executor(self._thread, self._write, calls)
@@ -87,6 +87,15 @@ class RobotWriter:
         state = self._app.state
         with state.session_factory() as session:
             return run_batch(session, state.map_cache, calls)
+
+
+def parts(batch: list[tuple[Call, Any]]) -> list[list]:
+    """The batch's transactions, in order: its beacons (of robots with nothing else in the
+    batch), the other robot calls, then each job of the fleet's on its own (a job commits as
+    it goes, so it never shares a transaction that might be written again call by call)."""
+    robots = [item for item in batch if item[0].robot_id is not None]
+    jobs = [[item] for item in batch if item[0].robot_id is None]
+    return [*beacons_first(robots), *jobs]
 
 
 def beacons_first(batch: list[tuple[Call, Any]]) -> tuple[list, list]:

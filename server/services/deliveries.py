@@ -9,7 +9,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, selectinload
 
 from server.models import Delivery, Robot, Trip
-from server.schemas import DeliveryCreate
+from server.schemas import DeliveryCreate, DeliveryRead, delivery_read
 from server.services import trips
 from server.services.errors import Conflict, Invalid, NotFound
 from server.services.maps import MapView
@@ -43,6 +43,16 @@ def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: dat
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
     session.commit()
     return delivery
+
+
+def submit_and_dispatch(
+    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime
+) -> DeliveryRead:
+    """Queues a mail request (`submit`), then hands it to an idle robot at once (`dispatch`)."""
+    delivery = submit(session=session, request=request, view=view, now=now)
+    queued = delivery_read(delivery)
+    dispatch(session=session, view=view, now=now)
+    return queued
 
 
 def dispatch(*, session: Session, view: MapView, now: datetime) -> int:

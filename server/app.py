@@ -6,6 +6,7 @@ import asyncio
 import contextlib
 import gc
 import logging
+import sys
 from collections.abc import AsyncIterator, Callable, Iterator
 from contextlib import asynccontextmanager
 from datetime import UTC, datetime
@@ -28,6 +29,7 @@ from server.settings import Settings, get_settings
 log = logging.getLogger("hermes.server")
 Clock = Callable[[], datetime]
 GC_THRESHOLDS = (10_000, 50, 100)  # the cyclic collector's, while the server runs
+SWITCH_INTERVAL_S = 0.0005  # how long a thread keeps the interpreter while another waits
 
 
 def utc_now() -> datetime:
@@ -69,7 +71,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     fanout = await asyncio.to_thread(_start_fanout, settings, app.state.bus, postgres=postgres)
     app.state.robot_writer = RobotWriter(app, max_waiting=settings.robot_calls_waiting)
     task = asyncio.create_task(_sweep_forever(app)) if settings.background_sweep else None
-    with _collector_tuned_for_serving():
+    with _interpreter_tuned_for_serving():
         try:
             yield
         finally:
@@ -90,18 +92,23 @@ async def _shut_down(app: FastAPI, sweep: asyncio.Task | None, fanout) -> None:
 
 
 @contextlib.contextmanager
-def _collector_tuned_for_serving() -> Iterator[None]:
+def _interpreter_tuned_for_serving() -> Iterator[None]:
     """What exists by now (modules, the app, its caches) lives as long as the server: frozen out
     of the cyclic collector's sight, a full collection no longer walks it; and the younger
     generations are collected less often (under load, collections paused every request for
     15-200 ms several times a second; almost everything a request makes is freed by its
-    reference count anyway). Restored when serving ends."""
-    thresholds = gc.get_threshold()
+    reference count anyway). The robots' writer thread gets the interpreter back within 0.5 ms
+    of each database round trip, not the default 5 ms the event loop may keep it (at 500
+    robots on PostgreSQL, state p50 540-630 ms before, 26-30 ms after). Restored when serving
+    ends."""
+    thresholds, interval = gc.get_threshold(), sys.getswitchinterval()
     gc.freeze()
     gc.set_threshold(*GC_THRESHOLDS)
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     try:
         yield
     finally:
+        sys.setswitchinterval(interval)
         gc.set_threshold(*thresholds)
         gc.unfreeze()
 

@@ -123,9 +123,7 @@ def window_summary(latencies: list[float]) -> str:
     return f"p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {worst:.1f} ms (n={len(latencies)})"
 
 
-def _targets(
-    runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict], floors
-) -> None:
+def _targets(runs: list[tuple[str, int, list[dict]]], saturations: dict[str, dict], floors) -> None:
     """One line per target and backend at 500 robots: the figure, its bound, met or missed."""
     print()
     floor = percentile([x for f in floors for x in f], 99) * 1000 if floors else None

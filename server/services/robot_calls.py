@@ -77,9 +77,13 @@ def load_robots(session: Session, ids: list[int]) -> dict[int, Robot]:
     found = {robot.id: robot for robot in session.scalars(query)}
     trip_ids = {robot.trip_id for robot in found.values() if robot.trip_id is not None}
     if trip_ids:
-        trips = session.scalars(
-            select(Trip).where(Trip.id.in_(trip_ids)).options(joinedload(Trip.legs))
-        ).unique().all()
+        trips = (
+            session.scalars(
+                select(Trip).where(Trip.id.in_(trip_ids)).options(joinedload(Trip.legs))
+            )
+            .unique()
+            .all()
+        )
         delivery_ids = {trip.delivery_id for trip in trips}
         deliveries = session.scalars(select(Delivery).where(Delivery.id.in_(delivery_ids))).all()
         session.info[LOADED] = (trips, deliveries)

@@ -17,21 +17,20 @@ BUILDINGS = ["Building 1", "Building 2", "Building 3", "Building 4", "Building 5
 
 
 async def test_concurrent_requests_never_share_a_delivery(hermes):
-    fleet = [hermes.add_robot(f"r{i}", home=HOMES[i % 5]) for i in range(10)]
+    homes = [HOMES[2 + i % 3] for i in range(10)]  # away from the pickups: each leg starts
+    fleet = [hermes.add_robot(f"r{i}", home=home) for i, home in enumerate(homes)]
     for i in range(6):  # queued while the fleet is offline: the robots' requests race for them
-        await hermes.submit(pickup=BUILDINGS[i % 5], destination=BUILDINGS[(i + 2) % 5])
-    await asyncio.gather(
-        *(hermes.heartbeat(r, docked=True, last_beacon=HOMES[i % 5]) for i, r in enumerate(fleet))
-    )
-    starts = []
-    for _round in range(3):
+        await hermes.submit(pickup=BUILDINGS[i % 2], destination=BUILDINGS[2 + i % 3])
+    pairs = zip(fleet, homes, strict=True)
+    await asyncio.gather(*(hermes.heartbeat(r, docked=True, last_beacon=h) for r, h in pairs))
+    trip_of: dict[int, str] = {}  # the trip each robot's answers name, once it has one
+    for _round in range(6):
         answers = await asyncio.gather(*(hermes.request_trip(r) for r in fleet))
-        starts += [
-            (r.id, a["trip_id"])
-            for r, a in zip(fleet, answers, strict=True)
-            if a["instruction"] == "start"
-        ]
-        answers = await asyncio.gather(*(hermes.request_trip(r) for r in fleet))
+        for robot, answer in zip(fleet, answers, strict=True):
+            if robot.id in trip_of:  # asking again mid-leg: the same trip, every time
+                assert answer["instruction"] == "start", answer
+            if answer["instruction"] == "start":
+                assert trip_of.setdefault(robot.id, answer["trip_id"]) == answer["trip_id"]
     with hermes.db() as session:
         trips = session.scalars(select(Trip).where(Trip.status == "active")).all()
         deliveries = session.scalars(select(Delivery)).all()
@@ -39,9 +38,9 @@ async def test_concurrent_requests_never_share_a_delivery(hermes):
     assert len(trips) == 6  # every delivery found a robot
     assert Counter(t.delivery_id for t in trips).most_common(1)[0][1] == 1
     assert Counter(t.robot_id for t in trips).most_common(1)[0][1] == 1
-    assert {d.status for d in deliveries} <= {"assigned", "awaiting_load"}
+    assert {d.status for d in deliveries} == {"assigned"}
     assert {(r.id, r.trip_id) for r in busy} == {(t.robot_id, t.id) for t in trips}
-    assert {int(trip_id) for _robot, trip_id in starts} <= {t.id for t in trips}
+    assert {(r, int(t)) for r, t in trip_of.items()} == {(t.robot_id, t.id) for t in trips}
 
 
 async def test_a_delivery_being_claimed_cannot_be_claimed_twice(hermes):
@@ -70,16 +69,15 @@ async def test_a_delivery_being_claimed_cannot_be_claimed_twice(hermes):
     assert holding.wait(10)
     second = threading.Thread(target=second_claim)
     second.start()
-    second.join(0.5)
-    # PostgreSQL skips the locked row at once; SQLite makes the second writer wait its turn.
-    finished_while_locked = not second.is_alive()
+    if hermes.app.state.engine.dialect.name == "postgresql":
+        second.join(10)  # it skips the locked row: done while the first still holds it
+        assert not second.is_alive() and "first" not in results
+    # (SQLite makes the second writer wait its turn: it reads the row once the first is done)
     release.set()
     first.join(10)
     second.join(10)
     assert results["first"] == delivery["id"]
     assert results["second"] is None
-    backend = hermes.app.state.engine.dialect.name
-    assert finished_while_locked == (backend == "postgresql")
 
 
 async def test_a_burst_of_robot_calls_does_not_starve_staff_calls(hermes):

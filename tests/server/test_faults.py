@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 
 import httpx
+import pytest
 from sqlalchemy import select
 
 from server.app import create_app
@@ -229,3 +230,88 @@ async def test_the_map_cache_sees_a_closed_tunnel_within_its_recheck_time(hermes
         after = cache.view(session)
         assert after.key[1] == before.key[1] + 1 and after.topology.route("B2", "B4") is None
         assert cache.view(session, stale_s=5.0) is after
+
+
+async def test_a_full_queue_of_robot_calls_is_a_503_with_retry_after(
+    tmp_path, clock, sqlite_template
+):
+    """Past `robot_calls_waiting` queued calls the server is overloaded: it says so at once
+    (503, the error body, `Retry-After`), and the calls it took are answered once it can."""
+    import shutil
+
+    from server.settings import Settings
+    from tests.server.conftest import load_test_maze
+
+    shutil.copyfile(sqlite_template, tmp_path / "full.db")
+    settings = Settings(
+        database_url=f"sqlite:///{tmp_path / 'full.db'}",
+        background_sweep=False,
+        robot_calls_waiting=1,
+    )
+    app = create_app(settings, clock=clock)
+    async with app.router.lifespan_context(app):
+        load_test_maze(app, clock)
+        robot_id, token = _make_robot(app, clock)
+        transport = httpx.ASGITransport(app=app)
+        async with httpx.AsyncClient(transport=transport, base_url="http://h") as client:
+            body, headers = (
+                {"layer": "idle", "battery": 1.0, "docked": True},
+                {"Authorization": f"Bearer {token}"},
+            )
+            holder = app.state.session_factory()
+            holder.execute(select(Event.id)).all()  # holds SQLite's one connection
+            calls = [
+                asyncio.create_task(
+                    client.post(f"/api/v1/robots/{robot_id}/state", json=body, headers=headers)
+                )
+                for _ in range(5)
+            ]
+            async with asyncio.timeout(10):  # the writer holds one, one may wait
+                while sum(call.done() for call in calls) < 3:
+                    await asyncio.sleep(0.01)
+            holder.close()
+            answers = await asyncio.gather(*calls)
+    refused = [a for a in answers if a.status_code == 503]
+    taken = [a for a in answers if a.status_code == 200]  # one or two: the writer's, the queue's
+    assert len(refused) >= 3 and 1 <= len(taken) == 5 - len(refused)
+    for answer in refused:
+        assert_error(answer, 503, "busy")
+        assert answer.headers["retry-after"] == "1"
+
+
+@pytest.mark.postgres
+async def test_a_database_that_cannot_be_reached_is_a_503_not_a_500(clock):
+    from server.settings import Settings
+
+    unreachable = "postgresql+psycopg://postgres@127.0.0.1:1/hermes"  # nothing listens there
+    app = create_app(Settings(database_url=unreachable, background_sweep=False), clock=clock)
+    async with app.router.lifespan_context(app):
+        transport = httpx.ASGITransport(app=app)
+        async with httpx.AsyncClient(transport=transport, base_url="http://h") as client:
+            robot = await client.post(
+                "/api/v1/robots/1/beacon",
+                json={"beacon": "I1"},
+                headers={"Authorization": "Bearer x"},
+            )
+            staff = await client.get("/api/v1/robots", headers={"Authorization": "Bearer hk_x"})
+    for response in (robot, staff):
+        assert_error(response, 503, "database_busy")
+        assert response.headers["retry-after"] == "1"
+
+
+@pytest.mark.parametrize(
+    "db_url", [pytest.param("postgres", marks=pytest.mark.postgres)], indirect=True
+)
+async def test_connections_lost_in_a_database_restart_are_replaced(hermes, db_url):
+    from tests.server.conftest import pg_admin
+
+    robot = hermes.add_robot("r1")
+    await hermes.heartbeat(robot)
+    database = db_url.rsplit("/", 1)[1]
+    pg_admin(  # what a restart of the database does to every connection the app holds
+        "SELECT pg_terminate_backend(pid) FROM pg_stat_activity "
+        f"WHERE datname = '{database}' AND pid <> pg_backend_pid()"
+    )
+    assert (await hermes.beacon(robot, "I1"))["instruction"] == "none"
+    listing = await hermes.client.get("/api/v1/robots", headers=hermes.staff)
+    assert listing.status_code == 200 and listing.json()[0]["last_beacon"] == "I1"

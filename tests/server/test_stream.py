@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import json
 import signal
-import socket
 import threading
 
 import httpx
@@ -20,22 +19,21 @@ from tests.server.test_bad_input import assert_error
 
 
 class LiveServer:
-    """The app served by uvicorn on a free port, in a thread."""
+    """The app served by uvicorn in a thread, on a port it picks itself (port 0: no race for
+    a port found free and then taken)."""
 
     def __init__(self, app) -> None:
-        with socket.socket() as sock:
-            sock.bind(("127.0.0.1", 0))
-            self.port = sock.getsockname()[1]
-        config = uvicorn.Config(app, host="127.0.0.1", port=self.port, log_level="warning")
+        config = uvicorn.Config(app, host="127.0.0.1", port=0, log_level="warning")
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
-        self.url = f"http://127.0.0.1:{self.port}"
 
     async def start(self) -> None:
         self.thread.start()
         async with asyncio.timeout(15):
             while not self.server.started:
                 await asyncio.sleep(0.02)
+        port = self.server.servers[0].sockets[0].getsockname()[1]
+        self.url = f"http://127.0.0.1:{port}"
 
     def stop(self) -> None:
         """Stops it the way Ctrl-C does (uvicorn's signal handler)."""

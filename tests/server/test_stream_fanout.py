@@ -7,6 +7,7 @@ import json
 import logging
 
 import httpx
+import psycopg
 import pytest
 
 from server.app import create_app
@@ -21,6 +22,19 @@ PG_ONLY = pytest.mark.parametrize(
 )
 
 
+def libpq_url(db_url: str) -> str:
+    """The libpq address of a test database's URL."""
+    return db_url.replace("postgresql+psycopg://", "postgresql://")
+
+
+async def _next_robot_message(queue, *, layer: str, timeout_s: float = 10.0):
+    """The first robot message with that layer (earlier ones go by), within the deadline."""
+    async with asyncio.timeout(timeout_s):
+        while (message := await queue.get())[0] != "robot" or message[1]["layer"] != layer:
+            pass
+    return message
+
+
 def test_payloads_fit_postgres_and_keep_every_message_in_order(caplog):
     messages = [("robot", {"id": i, "note": "x" * 300}) for i in range(100)]
     messages.append(("robot", {"id": 999, "note": "y" * (MAX_PAYLOAD + 1)}))  # too large
@@ -33,15 +47,24 @@ def test_payloads_fit_postgres_and_keep_every_message_in_order(caplog):
     assert "too large" in caplog.text
 
 
-async def test_a_malformed_notification_is_ignored_with_a_warning(caplog):
+@PG_ONLY
+async def test_a_malformed_notification_is_ignored_with_a_warning(db_url, caplog):
     bus = EventBus()
     bus.bind(asyncio.get_running_loop())
     queue = bus.subscribe()
-    fanout = StreamFanout("postgresql+psycopg://postgres@127.0.0.1:5432/unused", bus)
-    with caplog.at_level(logging.WARNING, logger="server.stream"):
-        for payload in ("not json", '{"o": "x"}', '{"o": "x", "m": [[1]]}'):
-            fanout._receive(payload)
-    await asyncio.sleep(0)
+    fanout = StreamFanout(db_url, bus, channel="hermes_test_malformed")
+    await asyncio.to_thread(fanout.start)
+    valid = json.dumps({"o": "elsewhere", "m": [["robot", {"id": 7}]]})
+    try:
+        with caplog.at_level(logging.WARNING, logger="server.stream"):
+            async with await psycopg.AsyncConnection.connect(libpq_url(db_url)) as conn:
+                await conn.set_autocommit(True)
+                for payload in ("not json", '{"o": "x"}', '{"o": "x", "m": [[1]]}', valid):
+                    await conn.execute("SELECT pg_notify('hermes_test_malformed', %s)", (payload,))
+            # the valid one comes after the three in order: once it is here, they were read
+            assert await asyncio.wait_for(queue.get(), 10) == ("robot", {"id": 7})
+    finally:
+        await asyncio.to_thread(fanout.close)
     assert queue.empty()
     assert caplog.text.count("malformed notification") == 3
 
@@ -61,7 +84,11 @@ async def test_two_buses_share_messages_and_deliver_their_own_once(db_url):
         got = [await asyncio.wait_for(theirs.get(), 10) for _ in sent]
         assert got == sent
         assert [mine.get_nowait() for _ in sent] == sent  # delivered here at once
-        await asyncio.sleep(1.0)  # and not a second time when its own notification comes back
+        # and not a second time when its own notification comes back: notifications arrive in
+        # the order they were sent, so its own would come before a marker sent after it
+        second.publish([("trip", {"id": "marker"})])
+        assert await asyncio.wait_for(mine.get(), 10) == ("trip", {"id": "marker"})
+        assert await asyncio.wait_for(theirs.get(), 10) == ("trip", {"id": "marker"})
         assert mine.empty() and theirs.empty()
     finally:
         for f in fanouts:
@@ -81,15 +108,13 @@ async def test_a_report_to_one_server_process_is_on_the_stream_of_another(db_url
         transport = httpx.ASGITransport(app=first)
         async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
             hermes = Hermes(first, client, clock, secret)
-            robot = hermes.add_robot("r1")
-            await asyncio.sleep(1.0)  # let the creation's own message go by
             # the second process's stream has a subscriber, the first's none: the heartbeat
-            # (on the robots' lean path) must still go out, for the other process
+            # must still go out, for the other process
             there = second.state.bus.subscribe()
+            robot = hermes.add_robot("r1")
             await hermes.heartbeat(robot, layer="docking", last_beacon="B1")
-        remote = await asyncio.wait_for(there.get(), 10)
-        assert remote[0] == "robot" and remote[1]["id"] == robot.id
-        assert remote[1]["layer"] == "docking" and remote[1]["last_beacon"] == "B1"
+        remote = await _next_robot_message(there, layer="docking")  # after the creation's
+        assert remote[1]["id"] == robot.id and remote[1]["last_beacon"] == "B1"
         here = first.state.bus.subscribe()
         async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
             hermes = Hermes(first, client, clock, secret)

@@ -19,8 +19,11 @@ from server.settings import Settings
 CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
 
 
-def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: datetime) -> Delivery:
-    """Validates a mail request (known buildings, an open route between them) and queues it."""
+def submit(
+    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime, commit: bool = True
+) -> Delivery:
+    """Validates a mail request (known buildings, an open route between them) and queues it
+    (committed unless `commit` is False: `dispatch` then commits it with its assignment)."""
     pickup = view.node_of(request.pickup, "pickup")
     destination = view.node_of(request.destination, "destination")
     if pickup == destination:
@@ -41,7 +44,8 @@ def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: dat
     session.add(delivery)
     session.flush()
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
-    session.commit()
+    if commit:
+        session.commit()
     return delivery
 
 

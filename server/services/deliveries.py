@@ -9,7 +9,7 @@ from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, selectinload
 
 from server.models import Delivery, Robot, Trip
-from server.schemas import DeliveryCreate
+from server.schemas import DeliveryCreate, DeliveryRead, delivery_read
 from server.services import trips
 from server.services.errors import Conflict, Invalid, NotFound
 from server.services.maps import MapView
@@ -49,12 +49,19 @@ def submit(
     return delivery
 
 
+def submit_and_dispatch(
+    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime
+) -> DeliveryRead:
+    """Queues a mail request (`submit`), then hands it to an idle robot at once (`dispatch`)."""
+    delivery = submit(session=session, request=request, view=view, now=now)
+    queued = delivery_read(delivery)
+    dispatch(session=session, view=view, now=now)
+    return queued
+
+
 def dispatch(*, session: Session, view: MapView, now: datetime) -> int:
     """Hands queued deliveries to idle robots now, rather than at their next poll, and commits.
-
-    Called in the submission's own transaction, no one sees the new delivery queued while it is
-    being assigned (idle robots' polls would all take the full path meanwhile). If assigning
-    fails, the submission still stands: the deliveries stay queued for the next poll."""
+    If assigning fails, the deliveries stay queued for the robots' next polls."""
     try:
         with session.begin_nested():
             started = trips.dispatch_queue(session=session, view=view, now=now)

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from typing import Any, get_args
 
+import anyio.from_thread
 from fastapi import Request, Response
 from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.deps import SESSION_COOKIE
 from server.models import Event, Trip
-from server.routes.common import sweep_on_read
 from server.routes.maps import get_map as map_route
 from server.routes.session import set_session_cookie as session_cookie
 from server.schemas import (
@@ -34,6 +34,7 @@ from server.schemas import (
 from server.services import deliveries, maps, robots, staff
 from server.services.deliveries import CANCELLABLE
 from server.services.errors import DomainError, Invalid, NotFound
+from server.services.robot_calls import Call
 
 __all__ = ["CANCELLABLE", "DomainError", "Invalid", "NotFound", "STATUSES", "PRIORITIES"]
 
@@ -93,12 +94,12 @@ def sign_out(request: Request, session: Session, response: Response) -> None:
 
 
 def submit_delivery(request: Request, session: Session, body: DeliveryCreate) -> DeliveryRead:
-    """Queues a delivery through the server's one validation, then dispatches idle robots."""
-    view, now = _view(request, session), _now(request)
-    delivery = deliveries.submit(session=session, request=body, view=view, now=now, commit=False)
-    queued = delivery_read(delivery)
-    deliveries.dispatch(session=session, view=view, now=now)
-    return queued
+    """Queues a delivery through the server's one validation and dispatch, written by the
+    robots' writer as the API's submissions are (called from a page's worker thread); the
+    page's own transaction ends first, so that it holds no lock the writer waits for."""
+    session.commit()
+    job = Call(deliveries.submit_and_dispatch, _now(request), kwargs={"request": body})
+    return anyio.from_thread.run(request.app.state.robot_writer.run, job)
 
 
 def building_names(request: Request, session: Session) -> list[str]:
@@ -110,13 +111,11 @@ def list_deliveries(
     request: Request, session: Session, status: str | None = None
 ) -> list[DeliveryRead]:
     """The deliveries, newest first, optionally of one status."""
-    sweep_on_read(request, session, _now(request))
     return [delivery_read(d) for d in deliveries.list_all(session=session, status=status)]
 
 
 def get_delivery(request: Request, session: Session, delivery_id: int) -> DeliveryRead:
     """One delivery with its steps (NotFound if there is none)."""
-    sweep_on_read(request, session, _now(request))
     return delivery_read(deliveries.get(session=session, delivery_id=delivery_id))
 
 
@@ -138,13 +137,11 @@ def confirm(request: Request, session: Session, delivery_id: int, action: str) -
 
 def list_robots(request: Request, session: Session) -> list[RobotRead]:
     """Every robot with its latest state."""
-    sweep_on_read(request, session, _now(request))
     return [robot_read(r) for r in robots.list_all(session=session)]
 
 
 def get_robot(request: Request, session: Session, robot_id: int) -> RobotRead:
     """One robot with its latest state (NotFound if there is none)."""
-    sweep_on_read(request, session, _now(request))
     return robot_read(robots.get(session=session, robot_id=robot_id))
 
 

@@ -20,10 +20,10 @@ CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
 
 
 def submit(
-    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime, commit: bool = True
+    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime
 ) -> Delivery:
-    """Validates a mail request (known buildings, an open route between them) and queues it
-    (committed unless `commit` is False: `dispatch` then commits it with its assignment)."""
+    """Validates a mail request (known buildings, an open route between them), queues it and
+    commits."""
     pickup = view.node_of(request.pickup, "pickup")
     destination = view.node_of(request.destination, "destination")
     if pickup == destination:
@@ -44,8 +44,7 @@ def submit(
     session.add(delivery)
     session.flush()
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
-    if commit:
-        session.commit()
+    session.commit()
     return delivery
 
 

@@ -6,10 +6,13 @@ nothing of agents or HTTP.
 
 from __future__ import annotations
 
+import argparse
 import asyncio
 import math
 import sys
+import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
@@ -42,7 +45,7 @@ def run_fleet(args, m: TunnelMap) -> int:
         return 130
 
 
-async def _run(args, m: TunnelMap, config) -> int:
+async def _run(args, m: TunnelMap, config, stop: threading.Event | None = None) -> int:
     async with httpx.AsyncClient(base_url=args.server, timeout=10.0) as client:
         homes = await _homes(client, args.key, m, args.robots)
         names = [f"{args.name_prefix}-{i + 1}" for i in range(args.robots)]
@@ -57,13 +60,58 @@ async def _run(args, m: TunnelMap, config) -> int:
         progress = Progress(client, args.key)
         seconds = args.seconds if args.seconds is not None else math.inf
         until = progress.all_delivered if args.until_delivered else None
+        if stop is not None:
+            until = _stopped(stop)
+        on_check = progress.report if getattr(args, "progress", True) else None
         try:
             await fleet.run(seconds, lockstep=False, speed=args.speed or 1.0, until=until,
-                            on_check=progress.report, check_every_s=1.0)
+                            on_check=on_check, check_every_s=1.0)
         finally:
             await fleet.close()
         await progress.report(fleet, force=True)
     return 0
+
+
+def _stopped(stop: threading.Event):
+    """An `until` for the fleet that holds once `stop` is set."""
+
+    async def stopped() -> bool:
+        return stop.is_set()
+
+    return stopped
+
+
+@dataclass
+class FleetHandle:
+    """A fleet running in a thread of its own; `.stop()` ends it after its calls under way."""
+
+    thread: threading.Thread
+    stopping: threading.Event
+
+    def stop(self, timeout_s: float = 15.0) -> None:
+        """Stops the fleet at its next check (a simulated second) and waits for it."""
+        self.stopping.set()
+        self.thread.join(timeout=timeout_s)
+
+
+def start_fleet(server_url: str, key: str, m: TunnelMap, *, robots: int, seed: int,
+                speed: float = 1.0, name_prefix: str = "hermes") -> FleetHandle:
+    """Starts `robots` simulated robots delivering for the server at `server_url` (admin key
+    `key`), paced at `speed` times the wall clock, in a background thread; for `hermes demo`."""
+    args = argparse.Namespace(server=server_url, key=key, robots=robots, seed=seed, speed=speed,
+                              name_prefix=name_prefix, tokens=None, seconds=None,
+                              until_delivered=False, progress=False)
+    stopping = threading.Event()
+
+    def run() -> None:
+        try:
+            asyncio.run(_run(args, m, load_config(), stopping))
+        except (RegistryError, httpx.HTTPError) as exc:
+            print(f"  fleet stopped: {exc}", file=sys.stderr, flush=True)
+
+    thread = threading.Thread(target=run, name="hermes-fleet", daemon=True)
+    thread.start()
+    return FleetHandle(thread, stopping)
 
 
 async def _homes(client: httpx.AsyncClient, key: str, m: TunnelMap, count: int) -> list[str]:

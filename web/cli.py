@@ -11,11 +11,13 @@ def register(subparsers) -> None:
 
     view_cli.register(subparsers)
     demo = subparsers.add_parser(
-        "demo", help="run the demo: the dispatch server with its pages on the campus map",
+        "demo", help="run the demo: the server, its pages, a simulated fleet and the 3D view",
         description="Starts from a fresh SQLite file (replaced on every run) holding the "
                     "Carleton campus map and a staff user whose sign-in is printed, serves the "
-                    "API and the staff pages (deliveries, fleet, live map), submits a delivery "
-                    "now and then, and prints each one's progress. Docks confirm loading and "
+                    "API and the staff pages (deliveries, fleet, live map), runs --robots "
+                    "simulated robots with their Hermes agents against it and the 3D view "
+                    "beside it, submits a delivery now and then, and prints each one's "
+                    "progress. Docks confirm loading and "
                     "receipt by themselves after --dwell seconds. Ctrl-C stops it.")
     demo.add_argument("--db", default="hermes-demo.db", help="the demo's SQLite file (%(default)s)")
     demo.add_argument("--host", default="127.0.0.1", help="address to listen on (%(default)s)")
@@ -25,6 +27,12 @@ def register(subparsers) -> None:
     demo.add_argument("--dwell", type=_positive, default=5.0, metavar="S",
                       help="seconds a robot waits at a dock before loading or receipt is "
                            "confirmed for it (%(default)s)")
+    demo.add_argument("--robots", type=int, default=3,
+                      help="simulated robots, each at a dock of its own (%(default)s)")
+    demo.add_argument("--speed", type=_positive, default=1.0, metavar="K",
+                      help="the fleet's simulation at K times the wall clock (%(default)s)")
+    demo.add_argument("--light-view", action="store_true",
+                      help="a light 3D scene (no shadows), for slow or software-rendered browsers")
     demo.add_argument("--seed", type=int, default=1,
                       help="seed of the submitted deliveries (%(default)s)")
     demo.add_argument("--view-url", metavar="URL",

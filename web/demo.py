@@ -1,11 +1,13 @@
 """`hermes demo`: a fresh SQLite database, the campus map, a staff user, the server with its
-pages, deliveries submitted now and then, and their progress printed as they move on.
+pages, a simulated fleet running the Hermes agent, the 3D view, deliveries submitted now and
+then, and their progress printed as they move on.
 
-The simulated fleet and the 3D view join in `start_fleet_and_viewer`, the one place they start.
+The fleet and the 3D view start in `start_fleet_and_viewer`, and stop before the server does.
 """
 
 from __future__ import annotations
 
+import asyncio
 import random
 import socket
 import threading
@@ -14,8 +16,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import httpx
+import uvicorn
 
 DEMO_MAP = "carleton"
 PEOPLE = ("Mail room", "Dr. Ada Okafor", "Prof. Lin", "Registrar", "Dean's office",
@@ -25,12 +29,14 @@ NOTES = (None, None, "fragile", "signed for", "ask at the front desk", "exam pap
 
 @dataclass(frozen=True)
 class DemoSetup:
-    """What a fresh demo database holds: its URL, the staff sign-in and a key for the traffic."""
+    """What a fresh demo database holds: its URL, the staff sign-in, a key for the traffic and
+    the 3D view, and an admin key for the fleet (which registers its robots)."""
 
     url: str
     user: str
     password: str
     key: str
+    fleet_key: str
 
 
 def fresh_database(path: Path, *, now: datetime) -> DemoSetup:
@@ -45,14 +51,14 @@ def fresh_database(path: Path, *, now: datetime) -> DemoSetup:
     engine = make_engine(url, pool_size=1)
     try:
         with make_session_factory(engine)() as session:
-            password, key = _seed(session, now)
+            password, key, fleet_key = _seed(session, now)
     finally:
         engine.dispose()
-    return DemoSetup(url, "demo", password, key)
+    return DemoSetup(url, "demo", password, key, fleet_key)
 
 
-def _seed(session, now: datetime) -> tuple[str, str]:
-    """The campus map, the staff user `demo` (an admin) and the traffic's API key."""
+def _seed(session, now: datetime) -> tuple[str, str, str]:
+    """The campus map, the staff user `demo` (an admin), the traffic's and the fleet's keys."""
     import json
 
     from server.services import maps, staff
@@ -63,24 +69,51 @@ def _seed(session, now: datetime) -> tuple[str, str]:
     _, password = staff.create_user(session=session, name="demo", password=None, admin=True,
                                     now=now)
     _, key = staff.create_api_key(session=session, name="demo-traffic", admin=False, now=now)
-    return password, key
+    _, fleet_key = staff.create_api_key(session=session, name="demo-fleet", admin=True, now=now)
+    return password, key, fleet_key
 
 
-def start_fleet_and_viewer(base_url: str, *, seed: int, view_url: str) -> list[Callable[[], None]]:
-    """Where the simulated fleet (robot_client/) and the 3D view (`hermes view`) join the demo;
-    returns how to stop each. Neither is part of this build yet, so nothing starts here."""
-    print("  fleet:    not in this build yet; deliveries wait in the queue for robots")
-    print(f"  3D view:  linked from the pages at {view_url} (run `hermes view` when it lands)")
-    return []
+def start_fleet_and_viewer(base_url: str, setup: DemoSetup, args) -> list[Callable[[], None]]:
+    """Starts the simulated fleet (robots docked at the first docks of the map) and the 3D view
+    of the server at `base_url`; returns how to stop each. A view that cannot start (its port
+    taken) is reported and left out: the pages and the fleet go on without it."""
+    from robot_client.fleet_cli import start_fleet
+    from sim.tunnel_map import load_map, shipped_map_path
+
+    campus = load_map(shipped_map_path(DEMO_MAP))
+    fleet = start_fleet(base_url, setup.fleet_key, campus, robots=args.robots, seed=args.seed,
+                        speed=args.speed, name_prefix="demo")
+    print(f"  fleet:    {args.robots} simulated robots running hermes.asl, at {args.speed:g}x "
+          "real time", flush=True)
+    stoppers: list[Callable[[], None]] = [fleet.stop]
+    view_port = urlsplit(args.view_url).port
+    view_port = 8080 if view_port is None else view_port
+    try:
+        from web.view3d import start_view
+
+        view = start_view(base_url, setup.key, args.host, view_port, light=args.light_view)
+    except (OSError, httpx.HTTPError, RuntimeError) as exc:
+        print(f"  3D view:  could not start on port {view_port} ({exc}); "
+              "the pages and the fleet go on", flush=True)
+    else:
+        print(f"  3D view:  {view.url}", flush=True)
+        args.view_url = view.url  # the pages link to where it really is (port 0: any free)
+        stoppers.append(view.stop)
+    return stoppers
+
+
+ENDED = ("delivered", "cancelled", "failed")
 
 
 class Traffic:
-    """Submits a delivery now and then through the API, and prints each one's progress."""
+    """Submits a delivery now and then through the API (while fewer than `max_open` are under
+    way, so the queue does not outgrow the fleet), and prints each one's progress."""
 
-    def __init__(self, base_url: str, key: str, *, rng: random.Random, every_s: float) -> None:
+    def __init__(self, base_url: str, key: str, *, rng: random.Random, every_s: float,
+                 max_open: int) -> None:
         self.client = httpx.Client(base_url=base_url, timeout=10,
                                    headers={"Authorization": f"Bearer {key}"})
-        self.rng, self.every_s = rng, every_s
+        self.rng, self.every_s, self.max_open = rng, every_s, max_open
         self.stop = threading.Event()
         self.seen: dict[int, str] = {}
         self.buildings: list[str] = []
@@ -90,7 +123,7 @@ class Traffic:
         next_at = time.monotonic()
         while not self.stop.is_set():
             try:
-                if time.monotonic() >= next_at:
+                if time.monotonic() >= next_at and self.open_count() < self.max_open:
                     self.submit()
                     next_at = time.monotonic() + self.every_s
                 self.report()
@@ -98,6 +131,10 @@ class Traffic:
                 print(f"  (demo traffic: {exc}; retrying)")
             self.stop.wait(min(2.0, self.every_s))
         self.client.close()
+
+    def open_count(self) -> int:
+        """How many of the deliveries seen so far have not ended."""
+        return sum(status not in ENDED for status in self.seen.values())
 
     def submit(self) -> None:
         """One delivery between two random buildings of the map."""
@@ -149,6 +186,19 @@ def port_free(host: str, port: int) -> bool:
     return True
 
 
+class DemoServer(uvicorn.Server):
+    """uvicorn's server, running `before_shutdown` (in a thread) before it stops serving, so the
+    fleet's and the view's last calls are still answered."""
+
+    before_shutdown: Callable[[], None] | None = None
+
+    async def shutdown(self, sockets=None) -> None:
+        """Runs `before_shutdown`, then uvicorn's own shutdown."""
+        if self.before_shutdown is not None:
+            await asyncio.to_thread(self.before_shutdown)
+        await super().shutdown(sockets)
+
+
 class DemoRun:
     """One run of the demo: the server in the foreground, the rest started once it listens."""
 
@@ -170,12 +220,12 @@ class DemoRun:
               f"  pages:    {base_url}/  sign in as {self.setup.user!r}, "
               f"password {self.setup.password!r}\n"
               f"  live map: {base_url}/map\n  API docs: {base_url}/docs", flush=True)
-        self.stoppers = start_fleet_and_viewer(base_url, seed=self.args.seed,
-                                               view_url=self.args.view_url)
-        print(f"  a delivery is submitted every {self.args.every:g} s; their progress follows",
-              flush=True)
+        self.stoppers = start_fleet_and_viewer(base_url, self.setup, self.args)
+        self.server.config.app.state.view3d_url = self.args.view_url
+        print(f"  a delivery is submitted every {self.args.every:g} s while fewer than "
+              f"{2 * self.args.robots} are under way; their progress follows", flush=True)
         self.traffic = Traffic(base_url, self.setup.key, rng=random.Random(self.args.seed),
-                               every_s=self.args.every)
+                               every_s=self.args.every, max_open=2 * self.args.robots)
         self._start(self.traffic.run)
 
     def _start(self, target: Callable[[], None]) -> None:
@@ -184,10 +234,12 @@ class DemoRun:
         thread.start()
 
     def stop(self) -> None:
-        """Stops the traffic, the fleet and the viewer (the server has stopped already)."""
+        """Stops the traffic, the fleet and the viewer, while the server still answers their
+        last calls (called again once it has stopped, it does nothing more)."""
         if self.traffic is not None:
             self.traffic.stop.set()
-        for stop in reversed(self.stoppers):
+        stoppers, self.stoppers = self.stoppers, []
+        for stop in reversed(stoppers):
             stop()
         for thread in self.threads:
             thread.join(timeout=15)
@@ -205,6 +257,7 @@ def run(args) -> int:
     print(f"fresh demo database {args.db} with the {DEMO_MAP!r} map and the staff user "
           f"{setup.user!r}", flush=True)
     demo = DemoRun(args, setup, _server(args, setup))
+    demo.server.before_shutdown = demo.stop
     watcher = threading.Thread(target=demo.when_listening, daemon=True)
     watcher.start()
     try:
@@ -220,8 +273,6 @@ def run(args) -> int:
 
 def _server(args, setup: DemoSetup):
     """The uvicorn server of the app on the demo's database (docks confirm by themselves)."""
-    import uvicorn
-
     from server.app import create_app
     from server.settings import Settings
 
@@ -231,4 +282,4 @@ def _server(args, setup: DemoSetup):
     args.view_url = app.state.view3d_url = args.view_url or app.state.view3d_url
     config = uvicorn.Config(app, host=args.host, port=args.port, log_level="warning",
                             timeout_graceful_shutdown=3)
-    return uvicorn.Server(config)
+    return DemoServer(config)

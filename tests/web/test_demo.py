@@ -1,5 +1,7 @@
 """`hermes demo` as a newcomer runs it: the printed sign-in works on the pages, deliveries are
-submitted and their progress printed, Ctrl-C stops it cleanly, and a second run starts afresh."""
+submitted and their progress printed, the simulated fleet reports to the server and takes them,
+the 3D view answers where the pages link to it, Ctrl-C stops it cleanly, and a second run starts
+afresh."""
 
 from __future__ import annotations
 
@@ -24,7 +26,8 @@ class Demo:
 
     def __init__(self, db: Path, port: int) -> None:
         command = [sys.executable, "-m", "hermes_cli", "demo", "--db", str(db), "--port", str(port),
-                   "--every", "0.5", "--dwell", "1"]
+                   "--every", "0.5", "--dwell", "1", "--speed", "4",
+                   "--view-url", "http://127.0.0.1:0/", "--light-view"]
         self.process = subprocess.Popen(
             command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             env={**os.environ, "PYTHONUNBUFFERED": "1"},
@@ -72,12 +75,19 @@ def test_the_demo_serves_the_pages_submits_deliveries_and_stops_on_ctrl_c(tmp_pa
         try:
             base_url, name, password = demo.wait_for(SIGN_IN).groups()
             port = int(base_url.rsplit(":", 1)[1])
-            demo.wait_for(r"delivery #1 .+ → .+: queued")
+            view_url = demo.wait_for(r"3D view:\s+(http://\S+)").group(1)
+            demo.wait_for(r"delivery #1 .+ → .+: (queued|assigned|picking up)")
+            demo.wait_for(r"delivery #1 .+ → .+: picking up")  # a robot of the fleet took it
             with httpx.Client(base_url=base_url, timeout=10) as browser:
                 sign_in(browser, name, password)
                 listing = browser.get("/deliveries").text
                 assert 'data-delivery-id="1"' in listing
+                assert f'href="{view_url}"' in listing
                 assert browser.get("/map").status_code == 200
+                fleet = browser.get("/api/v1/robots").json()
+            assert sorted(r["name"] for r in fleet) == ["demo-1", "demo-2", "demo-3"]
+            assert all(r["online"] and r["last_beacon"] for r in fleet), fleet
+            assert httpx.get(view_url, timeout=10).status_code == 200
         finally:
             status = demo.interrupt()
         assert status == 0, "".join(demo.lines)

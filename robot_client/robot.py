@@ -22,6 +22,7 @@ from agent.terms import Literal, atom
 from robot_client.body import Body
 from robot_client.config import RobotConfig
 from robot_client.link import ServerLink
+from robot_client.mind import mind_summary, standing_beliefs
 from robot_client.perception import BeliefUpdate, Perception
 
 log = logging.getLogger("hermes.robot")
@@ -54,6 +55,7 @@ class RobotClient:
         self.last: BeliefUpdate | None = None
         self.leg_to: str | None = None  # where the current leg goes
         self.destination_ahead = False  # the next node is the leg's destination
+        self.standing = standing_beliefs(agent)  # its configuration, left out of its mind
 
     def period(self) -> None:
         """One control period: sense, reason, act, report."""
@@ -177,6 +179,7 @@ class RobotClient:
             "last_beacon": self.reported,
             "pose": {"x": round(pose.x_m, 3), "y": round(pose.y_m, 3),
                      "yaw": round(pose.theta_rad, 4)},
+            "mind": mind_summary(self.agent, self.layer(), self.standing),
         })
 
     def _note_quiet(self) -> None:

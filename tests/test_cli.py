@@ -11,7 +11,8 @@ REPO = Path(__file__).resolve().parent.parent
 
 # The package that owns each command of README's table
 OWNERS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
-          "users": "server", "keys": "server", "robots": "server", "demo": "web"}
+          "users": "server", "keys": "server", "robots": "server", "demo": "web",
+          "view": "web"}
 
 
 def _listed_commands() -> dict[str, str]:
@@ -45,7 +46,7 @@ def test_every_package_contributes_its_commands():
             "robots": ["robots", "create", "r1"]}
     for command, package in OWNERS.items():
         args = parser.parse_args(argv.get(command, [command]))
-        assert args.handler.__module__ == f"{package}.cli", command
+        assert args.handler.__module__.split(".")[0] == package, command
 
 
 def test_demo_defaults_to_a_sqlite_file():

@@ -3,6 +3,7 @@ the simulator and real robot clients with the Hermes agent: fleets that deliver 
 
 from __future__ import annotations
 
+import asyncio
 import json
 import shutil
 from collections.abc import AsyncIterator
@@ -15,7 +16,7 @@ import pytest
 from robot_client.config import load_config
 from robot_client.fleet import Fleet, build_robots, place_at_docks
 from robot_client.registry import register
-from server.app import create_app
+from server.app import create_app, run_sweep
 from server.migrate import upgrade
 from server.services import maps, staff
 from server.settings import Settings
@@ -100,9 +101,11 @@ class Hermes:
         return response.json()
 
     async def all_delivered(self) -> bool:
-        """True once every delivery is delivered (the read also runs the server's sweep)."""
+        """True once every delivery is delivered; first runs the server's sweep (offline robots,
+        dwells over) at the simulation's time, as its background sweep would."""
         if self.switch.inner is None:
             return False
+        await asyncio.to_thread(run_sweep, self.app)
         return all(d["status"] == "delivered" for d in await self.deliveries())
 
 

@@ -49,3 +49,29 @@ async def test_one_robot_delivers_one_parcel_from_pickup_to_destination(hermes_r
     assert {"wall_following", "intersection_handling", "docking", "undocking"} <= layers_reported(
         hermes, fleet.robots[0].link.robot_id)
     assert int(hermes.sim.collisions[0]) == 0
+
+
+def minds_reported(hermes, robot_id: int) -> list[dict]:
+    """The `mind` of every heartbeat the robot sent, in order."""
+    with hermes.app.state.session_factory() as session:
+        rows = session.scalars(select(Event).where(Event.robot_id == robot_id,
+                                                   Event.kind == "state").order_by(Event.id))
+        return [e.data["mind"] for e in rows if e.data.get("mind")]
+
+
+async def test_the_heartbeat_carries_the_agents_mind(hermes_run):
+    hermes = await hermes_run("test-maze")
+    fleet = await hermes.add_fleet(["B1"])
+    await hermes.submit("Building 2", "Building 4")
+
+    assert await fleet.run(900, until=hermes.all_delivered)
+
+    minds = minds_reported(hermes, fleet.robots[0].link.robot_id)
+    turning = [m for m in minds if m["layer"] == "intersection_handling"]
+    assert turning and all(any("!handleIntersection(" in i for i in m["intentions"])
+                           for m in turning)
+    assert any("hasTrip" in m["beliefs"] for m in turning)
+    assert any(b.startswith("navigation(") for m in turning for b in m["beliefs"])
+    assert any(b.startswith("facingWall(") for m in minds for b in m["beliefs"])
+    standing = {"speed", "wallFollowDistanceSetpoint", "uTurnAimAngle"}
+    assert not any(b.split("(")[0] in standing for m in minds for b in m["beliefs"])

@@ -84,8 +84,9 @@ def test_the_view_shows_the_campus_and_the_fleet_and_follows_a_robot(campus, vie
     assert marker.label.text == "atlas · idle 64%"
     page.get_by_role("cell", name="wall_following", exact=True).wait_for(timeout=10_000)
 
-    delivery = submit_delivery(campus)  # the idle robot gets it at once
-    state = view.feed.wait_for(lambda s: delivery in s.deliveries, 10)
+    delivery = submit_delivery(campus)  # the idle robot gets it at once (queued, then assigned)
+    state = view.feed.wait_for(
+        lambda s: delivery in s.deliveries and s.deliveries[delivery].status != "queued", 10)
     assert (state.deliveries[delivery].status, state.deliveries[delivery].robot_id) == (
         "assigned", campus.robot_id)
     row = page.get_by_role("row").filter(has_text="Nicol")

@@ -11,6 +11,7 @@ from sqlalchemy.orm import Session
 
 from server.db import SessionDep
 from server.protocol import BeaconReport
+from server.routes.common import RowId
 from server.schemas import Principal
 from server.services import staff
 from server.services.errors import Unauthenticated
@@ -74,7 +75,7 @@ class RobotCall:
 
 
 async def get_robot_call(
-    request: Request, now: NowDep, robot_id: Annotated[int, Path(description="the robot's id")]
+    request: Request, now: NowDep, robot_id: Annotated[RowId, Path(description="the robot's id")]
 ) -> RobotCall:
     """The robot's call: a sign of life, authenticated by the robot's own token."""
     call = RobotCall(request, robot_id, now)

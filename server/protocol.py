@@ -5,15 +5,47 @@ The robot client imports this module, so it imports nothing else of the server.
 
 from __future__ import annotations
 
+import math
+import unicodedata
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, StrictFloat
 
 Instruction = Literal["forward", "l_turn", "r_turn", "u_turn", "dock", "none"]
 LegKind = Literal["pickup", "delivery", "return"]
 RobotEventType = Literal["docked", "undocked", "bumped", "error"]
 
 API_PREFIX = "/api/v1"
+MAX_ID = 2**31 - 1  # the largest id a row has on every database (PostgreSQL's INTEGER)
+BIDI_CONTROLS = frozenset("\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+def _plain(text: str) -> str:
+    """Refuses NUL, the other control characters and the bidi overrides in one line of text."""
+    for char in text:
+        if char in BIDI_CONTROLS or unicodedata.category(char) == "Cc":
+            raise ValueError(f"must not contain the control character U+{ord(char):04X}")
+    return text
+
+
+def _visible(text: str) -> str:
+    """Refuses a name with no visible character (empty, or only spaces)."""
+    if not text.strip():
+        raise ValueError("must have a visible character")
+    return text
+
+
+def _no_nul(text: str) -> str:
+    """Refuses a NUL byte (no database column keeps one); other text is kept as sent."""
+    if "\x00" in text:
+        raise ValueError("must not contain a NUL character")
+    return text
+
+
+PlainText = Annotated[str, AfterValidator(_plain)]  # one line, as a person would type it
+Name = Annotated[str, AfterValidator(_plain), AfterValidator(_visible)]
+FreeText = Annotated[str, AfterValidator(_no_nul)]  # a note or detail: newlines allowed
+Number = Annotated[StrictFloat, Field(allow_inf_nan=False)]  # a JSON number, finite
 
 
 class _Body(BaseModel):
@@ -54,8 +86,8 @@ TripAnswer = Annotated[TripStart | TripNone, Field(discriminator="instruction")]
 class BeaconReport(_Body):
     """`POST /robots/{id}/beacon`: the robot's closest beacon changed."""
 
-    beacon: str = Field(min_length=1, max_length=100)
-    rssi_dbm: float | None = None
+    beacon: Name = Field(min_length=1, max_length=100)
+    rssi_dbm: Annotated[Number, Field(ge=-150.0, le=30.0)] | None = None
 
 
 class BeaconAnswer(BaseModel):
@@ -70,18 +102,18 @@ class BeaconAnswer(BaseModel):
 class Pose(BaseModel):
     """The body's own pose estimate: metres east and north, yaw in radians from east."""
 
-    x: float
-    y: float
-    yaw: float
+    x: Number = Field(ge=-1e6, le=1e6)
+    y: Number = Field(ge=-1e6, le=1e6)
+    yaw: Number = Field(ge=-2 * math.pi, le=2 * math.pi)
 
 
 class StateReport(_Body):
     """`POST /robots/{id}/state`: the latest state; also the heartbeat."""
 
-    layer: str = Field(max_length=50)
-    battery: float = Field(ge=0.0, le=1.0)
-    docked: bool
-    last_beacon: str | None = Field(default=None, max_length=100)
+    layer: PlainText = Field(max_length=50)
+    battery: Number = Field(ge=0.0, le=1.0)
+    docked: StrictBool
+    last_beacon: Name | None = Field(default=None, max_length=100)
     pose: Pose | None = None
 
 
@@ -89,8 +121,8 @@ class RobotEventReport(_Body):
     """`POST /robots/{id}/events`: something happened to the body."""
 
     type: RobotEventType
-    node: str | None = Field(default=None, max_length=100)
-    detail: str = Field(default="", max_length=2000)
+    node: Name | None = Field(default=None, max_length=100)
+    detail: FreeText = Field(default="", max_length=2000)
 
 
 class Ok(BaseModel):

@@ -10,7 +10,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from server.models import Delivery, Leg, Robot, Trip
-from server.protocol import Pose
+from server.protocol import FreeText, Name
 
 DeliveryStatus = Literal[
     "queued",
@@ -33,12 +33,12 @@ class _Body(BaseModel):
 class DeliveryCreate(_Body):
     """A mail request as staff submit it."""
 
-    sender: str = Field(min_length=1, max_length=200)
-    recipient: str = Field(min_length=1, max_length=200)
-    pickup: str = Field(min_length=1, max_length=200)
-    destination: str = Field(min_length=1, max_length=200)
+    sender: Name = Field(min_length=1, max_length=200)
+    recipient: Name = Field(min_length=1, max_length=200)
+    pickup: Name = Field(min_length=1, max_length=200)
+    destination: Name = Field(min_length=1, max_length=200)
     priority: Priority = "normal"
-    note: str | None = Field(default=None, max_length=2000)
+    note: FreeText | None = Field(default=None, max_length=2000)
 
 
 class EmptyBody(_Body):
@@ -76,8 +76,16 @@ class DeliveryRead(BaseModel):
 class RobotCreate(_Body):
     """A new robot: its name and, optionally, the dock it lives at."""
 
-    name: str = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.\- ]+$")
-    home: str | None = Field(default=None, max_length=100)
+    name: Name = Field(min_length=1, max_length=100, pattern=r"^[A-Za-z0-9_.\- ]+$")
+    home: Name | None = Field(default=None, max_length=100)
+
+
+class PoseRead(BaseModel):
+    """A robot's stored pose estimate: metres east and north, yaw in radians from east."""
+
+    x: float
+    y: float
+    yaw: float
 
 
 class RobotRead(BaseModel):
@@ -91,7 +99,7 @@ class RobotRead(BaseModel):
     battery: float | None
     docked: bool
     last_beacon: str | None
-    pose: Pose | None
+    pose: PoseRead | None
     home: str | None
     trip_id: str | None
     state: Literal["offline", "idle", "busy"]
@@ -166,8 +174,8 @@ class MapRead(BaseModel):
 class Login(_Body):
     """Signing in."""
 
-    name: str = Field(min_length=1, max_length=100)
-    password: str = Field(min_length=1, max_length=1000)
+    name: Name = Field(min_length=1, max_length=100)
+    password: FreeText = Field(min_length=1, max_length=1000)
 
 
 class Principal(BaseModel):
@@ -188,7 +196,7 @@ def robot_read(robot: Robot) -> RobotRead:
     """The public view of a robot row."""
     pose = None
     if robot.pose_x is not None and robot.pose_y is not None:
-        pose = Pose(x=robot.pose_x, y=robot.pose_y, yaw=robot.pose_yaw or 0.0)
+        pose = PoseRead(x=robot.pose_x, y=robot.pose_y, yaw=robot.pose_yaw or 0.0)
     state = "offline" if not robot.online else ("busy" if robot.trip_id else "idle")
     return RobotRead(
         id=robot.id,

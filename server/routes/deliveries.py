@@ -8,7 +8,7 @@ from fastapi import APIRouter, Query, Request
 
 from server.db import SessionDep
 from server.deps import NowDep, SettingsDep, StaffDep, ViewDep
-from server.routes.common import ERRORS
+from server.routes.common import ERRORS, RowId
 from server.schemas import DeliveryCreate, DeliveryRead, DeliveryStatus, EmptyBody, delivery_read
 from server.services import deliveries
 from server.services.robot_calls import Call
@@ -34,14 +34,14 @@ def list_deliveries(
 
 
 @router.get("/deliveries/{delivery_id}", response_model=DeliveryRead)
-def get_delivery(delivery_id: int, _who: StaffDep, session: SessionDep):
+def get_delivery(delivery_id: RowId, _who: StaffDep, session: SessionDep):
     """One delivery with the time of each step."""
     return delivery_read(deliveries.get(session=session, delivery_id=delivery_id))
 
 
 @router.post("/deliveries/{delivery_id}/loaded", response_model=DeliveryRead)
 def loaded(
-    delivery_id: int,
+    delivery_id: RowId,
     _body: EmptyBody,
     _who: StaffDep,
     session: SessionDep,
@@ -59,7 +59,7 @@ def loaded(
 
 @router.post("/deliveries/{delivery_id}/received", response_model=DeliveryRead)
 def received(
-    delivery_id: int,
+    delivery_id: RowId,
     _body: EmptyBody,
     _who: StaffDep,
     session: SessionDep,
@@ -76,6 +76,6 @@ def received(
 
 
 @router.post("/deliveries/{delivery_id}/cancel", response_model=DeliveryRead)
-def cancel(delivery_id: int, _body: EmptyBody, _who: StaffDep, session: SessionDep, now: NowDep):
+def cancel(delivery_id: RowId, _body: EmptyBody, _who: StaffDep, session: SessionDep, now: NowDep):
     """Cancels a delivery whose mail is not aboard yet."""
     return delivery_read(deliveries.cancel(session=session, delivery_id=delivery_id, now=now))

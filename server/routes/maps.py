@@ -6,7 +6,7 @@ from fastapi import APIRouter, Request
 
 from server.db import SessionDep
 from server.deps import AdminDep, NowDep, StaffDep
-from server.routes.common import ERRORS
+from server.routes.common import ERRORS, RowId
 from server.schemas import MapRead, NodeRead, TunnelRead
 from server.services import maps
 
@@ -30,7 +30,7 @@ def get_map(_who: StaffDep, session: SessionDep):
 
 @router.post("/map/tunnels/{tunnel_id}/close", response_model=TunnelRead)
 def close_tunnel(
-    tunnel_id: int, request: Request, _admin: AdminDep, session: SessionDep, now: NowDep
+    tunnel_id: RowId, request: Request, _admin: AdminDep, session: SessionDep, now: NowDep
 ):
     """Closes a tunnel: no route is planned through it until it reopens."""
     tunnel = maps.set_tunnel_open(session=session, tunnel_id=tunnel_id, open_=False, now=now)
@@ -40,7 +40,7 @@ def close_tunnel(
 
 @router.post("/map/tunnels/{tunnel_id}/open", response_model=TunnelRead)
 def open_tunnel(
-    tunnel_id: int, request: Request, _admin: AdminDep, session: SessionDep, now: NowDep
+    tunnel_id: RowId, request: Request, _admin: AdminDep, session: SessionDep, now: NowDep
 ):
     """Reopens a closed tunnel."""
     tunnel = maps.set_tunnel_open(session=session, tunnel_id=tunnel_id, open_=True, now=now)

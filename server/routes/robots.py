@@ -15,7 +15,7 @@ from server.protocol import (
     TripAnswer,
     TripRequest,
 )
-from server.routes.common import ERRORS
+from server.routes.common import ERRORS, RowId
 from server.schemas import RobotCreate, RobotCreated, RobotRead, robot_read
 from server.services import robots, trips
 
@@ -55,7 +55,7 @@ def list_robots(_who: StaffDep, session: SessionDep):
 
 
 @router.get("/robots/{robot_id}", response_model=RobotRead)
-def get_robot(robot_id: int, _who: StaffDep, session: SessionDep):
+def get_robot(robot_id: RowId, _who: StaffDep, session: SessionDep):
     """One robot with its latest state."""
     return robot_read(robots.get(session=session, robot_id=robot_id))
 

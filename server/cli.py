@@ -20,7 +20,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     migrate = subparsers.add_parser("migrate", help="upgrade the database schema to the latest")
     _db_option(migrate)
     migrate.add_argument(
-        "--map", metavar="FILE", help="also import this tunnel map if none is stored"
+        "--map", metavar="MAP", help="also import this tunnel map (a file, or a shipped map's "
+        "name: test-maze, carleton) if none is stored"
     )
     migrate.set_defaults(handler=cmd_migrate)
     _register_create(subparsers, "users", "a staff account", cmd_users_create, password=True)
@@ -38,9 +39,9 @@ def _add_serve(subparsers: argparse._SubParsersAction) -> None:
     _db_option(serve)
     serve.add_argument(
         "--map",
-        metavar="FILE",
-        help="tunnel-map file to import if no map is "
-        f"stored (default: the shipped {DEFAULT_MAP!r} map)",
+        metavar="MAP",
+        help="tunnel map to import if none is stored: a file, or a shipped map's name "
+        f"(default: the shipped {DEFAULT_MAP!r} map)",
     )
     serve.add_argument("--host", default="127.0.0.1", help="address to listen on (%(default)s)")
     serve.add_argument("--port", type=int, default=8000, help="port to listen on (%(default)s)")
@@ -131,9 +132,9 @@ def _ensure_map(url: str, map_file: str | None) -> int:
     """Imports the given (or the shipped campus) map when the database has none."""
     from server.services.errors import Invalid
     from server.services.maps import current_map_key, import_map
-    from sim.tunnel_map import shipped_map_path
+    from sim.tunnel_map import map_path
 
-    path = Path(map_file) if map_file else shipped_map_path(DEFAULT_MAP)
+    path = map_path(map_file or DEFAULT_MAP)
     with _open(url) as session:
         if current_map_key(session) is not None:
             return 0

@@ -73,15 +73,9 @@ def _positive_float(text: str) -> float:
 
 def _map_path(name: str) -> Path:
     """A file path as given, or a shipped map's file when `name` is not a file."""
-    from sim.tunnel_map import shipped_map_path
+    from sim.tunnel_map import map_path
 
-    path = Path(name)
-    if path.exists():
-        return path
-    try:
-        return shipped_map_path(name)
-    except FileNotFoundError:
-        return path
+    return map_path(name)
 
 
 def validate_map_file(args: argparse.Namespace) -> int:

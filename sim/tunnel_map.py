@@ -133,6 +133,17 @@ def shipped_map_names() -> list[str]:
     return sorted(path.stem for path in MAPS_DIR.glob("*.json"))
 
 
+def map_path(name: str | Path) -> Path:
+    """What every command's `--map` means: a file as given, else the shipped map of that name."""
+    path = Path(name)
+    if path.exists():
+        return path
+    try:
+        return shipped_map_path(str(name))
+    except FileNotFoundError:
+        return path
+
+
 def shipped_map_path(name: str) -> Path:
     """The file of a shipped map, by name (`test-maze`, `carleton`; `.json` optional)."""
     path = MAPS_DIR / (name if name.endswith(".json") else f"{name}.json")

@@ -73,6 +73,13 @@ def test_migrate_and_import_a_map(tmp_path, capsys):
     assert code == 0 and json.loads(out)["name"] == "r1"
 
 
+def test_map_takes_a_shipped_map_s_name_as_the_simulator_does(tmp_path, capsys):
+    code, out, _ = run(capsys, "migrate", "--db", str(tmp_path / "n.db"), "--map", "test-maze")
+    assert code == 0 and "imported map 'test-maze'" in out
+    code, _, err = run(capsys, "migrate", "--db", str(tmp_path / "x.db"), "--map", "atlantis")
+    assert code == 1 and "atlantis" in err
+
+
 def test_a_broken_map_file_is_refused_with_the_element(tmp_path, capsys):
     broken = tmp_path / "broken.json"
     broken.write_text(

@@ -18,6 +18,7 @@ from starlette.concurrency import run_in_threadpool
 from server import errors
 from server.db import make_engine, make_session_factory
 from server.routes import deliveries, maps, robots, session, stream
+from server.runtime.limits import Limits, RequestLimits
 from server.runtime.robot_writer import RobotWriter
 from server.runtime.stream import EventBus
 from server.services import fleet
@@ -48,9 +49,20 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     app.state.settings = settings or get_settings()
     app.state.clock = clock or utc_now
     errors.install(app)
+    app.add_middleware(RequestLimits, limits=request_limits(app.state.settings))
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")
     return app
+
+
+def request_limits(settings: Settings) -> Limits:
+    """The bounds every request is held to, from the settings."""
+    return Limits(
+        body_bytes=settings.max_body_bytes,
+        header_bytes=settings.max_header_bytes,
+        url_bytes=settings.max_url_bytes,
+        read_timeout_s=settings.read_timeout_s,
+    )
 
 
 @asynccontextmanager

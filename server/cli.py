@@ -20,8 +20,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     migrate = subparsers.add_parser("migrate", help="upgrade the database schema to the latest")
     _db_option(migrate)
     migrate.add_argument(
-        "--map", metavar="MAP", help="also import this tunnel map (a file, or a shipped map's "
-        "name: test-maze, carleton) if none is stored"
+        "--map",
+        metavar="MAP",
+        help="also import this tunnel map (a file, or a shipped map's "
+        "name: test-maze, carleton) if none is stored",
     )
     migrate.set_defaults(handler=cmd_migrate)
     _register_create(subparsers, "users", "a staff account", cmd_users_create, password=True)
@@ -124,7 +126,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
         database_url=url, load_dwell_s=args.load_dwell, receipt_dwell_s=args.receipt_dwell, **extra
     )
     print(f"serving on http://{args.host}:{args.port} (docs at /docs), database {_safe(url)}")
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    uvicorn.run(
+        create_app(settings),
+        host=args.host,
+        port=args.port,
+        log_level="info",
+        h11_max_incomplete_event_size=settings.max_header_bytes,  # request line and headers
+        timeout_keep_alive=5,  # an idle keep-alive connection is closed after 5 s
+    )
     return 0
 
 

@@ -27,6 +27,10 @@ class Settings(BaseSettings):
     robot_calls_waiting: int = Field(5_000, ge=1)  # queued robot calls at most, then 503
     sqlite_busy_timeout_ms: int = 30_000
     background_sweep: bool = True
+    max_body_bytes: int = Field(64 * 1024, ge=1024)  # a larger body is refused while read (413)
+    max_header_bytes: int = Field(16 * 1024, ge=1024)  # all headers together, else 431
+    max_url_bytes: int = Field(8 * 1024, ge=256)  # path and query, else 414
+    read_timeout_s: float = Field(10.0, gt=0)  # a body stalled this long is refused (408)
     # share the live stream with the other server processes on this PostgreSQL database
     stream_fanout: bool = False
 

@@ -20,6 +20,7 @@ from server.db import make_engine, make_session_factory
 from server.routes import deliveries, maps, robots, session, stream
 from server.runtime.limits import Limits, RequestLimits
 from server.runtime.robot_writer import RobotWriter
+from server.runtime.sign_in_guard import SignInGuard
 from server.runtime.stream import EventBus
 from server.services import fleet
 from server.services.errors import NotFound
@@ -48,6 +49,7 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     )
     app.state.settings = settings or get_settings()
     app.state.clock = clock or utc_now
+    app.state.sign_in_guard = SignInGuard(app.state.clock)
     errors.install(app)
     app.add_middleware(RequestLimits, limits=request_limits(app.state.settings))
     for module in (robots, deliveries, maps, session, stream):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -39,9 +40,17 @@ RETRY_AFTER_S = "1"  # what a briefly overloaded server asks a client to wait
 
 async def _domain(_request: Request, exc: DomainError) -> JSONResponse:
     response = error_response(exc.status, exc.code, exc.message, exc.field)
-    if exc.status == 503:
-        response.headers["Retry-After"] = RETRY_AFTER_S
+    if exc.status in (429, 503):
+        wait = getattr(exc, "retry_after_s", None)
+        response.headers["Retry-After"] = RETRY_AFTER_S if wait is None else _seconds(wait)
+    if exc.status == 401:
+        response.headers["WWW-Authenticate"] = "Bearer"
     return response
+
+
+def _seconds(wait: float) -> str:
+    """A `Retry-After` value: whole seconds, at least 1."""
+    return str(max(1, math.ceil(wait)))
 
 
 async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:

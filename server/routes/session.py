@@ -15,16 +15,24 @@ router = APIRouter(tags=["session"], responses=ERRORS)
 
 @router.post("/session", response_model=Principal)
 def sign_in(
-    body: Login, response: Response, session: SessionDep, now: NowDep, settings: SettingsDep
+    body: Login,
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    now: NowDep,
+    settings: SettingsDep,
 ):
-    """Checks the password and sets the session cookie."""
-    user, token = staff.sign_in(
-        session=session,
-        name=body.name,
-        password=body.password,
-        now=now,
-        ttl_s=settings.session_ttl_s,
-    )
+    """Checks the password and sets the session cookie (429 with `Retry-After` after too many
+    failed attempts on the name or from the address)."""
+    address = request.client.host if request.client else "unknown"
+    with request.app.state.sign_in_guard.attempt(name=body.name, address=address):
+        user, token = staff.sign_in(
+            session=session,
+            name=body.name,
+            password=body.password,
+            now=now,
+            ttl_s=settings.session_ttl_s,
+        )
     response.set_cookie(
         SESSION_COOKIE,
         token,

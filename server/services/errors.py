@@ -57,3 +57,14 @@ class Busy(DomainError):
 
     status = 503
     code = "busy"
+
+
+class TooManyAttempts(DomainError):
+    """Too many attempts for now: the client may retry after `retry_after_s` seconds (429)."""
+
+    status = 429
+    code = "too_many_attempts"
+
+    def __init__(self, message: str, retry_after_s: float) -> None:
+        super().__init__(message)
+        self.retry_after_s = retry_after_s

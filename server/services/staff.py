@@ -18,6 +18,8 @@ from server.services import events
 from server.services.errors import Conflict, Forbidden, Unauthenticated
 
 _HASHER = PasswordHasher()
+# checked when no user has the name given, so that an unknown name costs what a wrong password does
+_UNKNOWN_USER_HASH = _HASHER.hash(secrets.token_urlsafe(16))
 
 
 def new_secret(prefix: str) -> str:
@@ -61,7 +63,8 @@ def sign_in(
 ) -> tuple[User, str]:
     """Checks a password and opens a session; returns the user and the session secret."""
     user = session.scalars(select(User).where(User.name == name)).first()
-    if user is None or not _password_matches(user.password_hash, password):
+    password_hash = user.password_hash if user is not None else _UNKNOWN_USER_HASH
+    if not _password_matches(password_hash, password) or user is None:
         raise Unauthenticated("wrong name or password", field="password")
     token = new_secret("hs")
     session.add(

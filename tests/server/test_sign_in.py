@@ -1,0 +1,74 @@
+"""Signing in (issue 15, finding 5): an unknown name costs what a wrong password does, and
+failed attempts per name and per address are held back (429 with `Retry-After`)."""
+
+from __future__ import annotations
+
+from argon2 import PasswordHasher
+
+from server.services import staff
+
+SESSION = "/api/v1/session"
+
+
+def add_user(hermes, name="ann", password="correct horse"):
+    with hermes.db() as session:
+        staff.create_user(session=session, name=name, password=password, admin=False,
+                          now=hermes.clock())  # fmt: skip
+
+
+async def sign_in(hermes, name="ann", password="wrong"):
+    return await hermes.client.post(SESSION, json={"name": name, "password": password})
+
+
+async def test_an_unknown_name_is_checked_against_a_hash_like_a_real_one(hermes, monkeypatch):
+    add_user(hermes)
+    checked = []
+    verify = PasswordHasher.verify
+
+    def spy(self, password_hash, password):
+        checked.append(password_hash)
+        return verify(self, password_hash, password)
+
+    monkeypatch.setattr(PasswordHasher, "verify", spy)
+    assert (await sign_in(hermes, name="nobody")).status_code == 401
+    assert (await sign_in(hermes, name="ann")).status_code == 401
+    unknown, known = checked
+    assert unknown.rsplit("$", 2)[0] == known.rsplit("$", 2)[0]  # same algorithm and cost
+
+
+async def test_failed_attempts_on_a_name_back_off_with_retry_after(hermes):
+    add_user(hermes)
+    for _ in range(5):
+        assert (await sign_in(hermes)).status_code == 401
+    held = await sign_in(hermes, password="correct horse")
+    assert held.status_code == 429, held.text
+    assert held.json()["error"]["code"] == "too_many_attempts"
+    assert held.headers["retry-after"] == "1"
+    hermes.clock.advance(1)
+    assert (await sign_in(hermes)).status_code == 401  # the sixth failure: now 2 s
+    assert (await sign_in(hermes, password="correct horse")).headers["retry-after"] == "2"
+    hermes.clock.advance(2)
+    assert (await sign_in(hermes, password="correct horse")).status_code == 200
+    assert (await sign_in(hermes)).status_code == 401  # a success starts the name afresh
+
+
+async def test_failed_attempts_from_one_address_are_held_back_whatever_the_name(hermes):
+    for i in range(20):
+        assert (await sign_in(hermes, name=f"guess{i}")).status_code == 401
+    held = await sign_in(hermes, name="someone-else")
+    assert held.status_code == 429 and int(held.headers["retry-after"]) >= 1
+
+
+async def test_only_one_password_is_checked_at_a_time(hermes):
+    add_user(hermes)
+    guard = hermes.app.state.sign_in_guard
+    with guard._checking:
+        busy = await sign_in(hermes, password="correct horse")
+    assert busy.status_code == 429 and busy.headers["retry-after"] == "1"
+    assert (await sign_in(hermes, password="correct horse")).status_code == 200
+
+
+async def test_a_401_says_how_to_authenticate(hermes):
+    response = await hermes.client.get("/api/v1/deliveries")
+    assert response.status_code == 401
+    assert response.headers["www-authenticate"] == "Bearer"

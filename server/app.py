@@ -15,7 +15,7 @@ from fastapi import FastAPI
 from sqlalchemy import event
 from starlette.concurrency import run_in_threadpool
 
-from server import errors
+from server import errors, openapi
 from server.db import make_engine, make_session_factory
 from server.routes import deliveries, maps, robots, session, stream
 from server.runtime.limits import Limits, RequestLimits
@@ -51,6 +51,7 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     app.state.clock = clock or utc_now
     app.state.sign_in_guard = SignInGuard(app.state.clock)
     errors.install(app)
+    openapi.install(app)
     app.add_middleware(RequestLimits, limits=request_limits(app.state.settings))
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")

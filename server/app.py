@@ -12,6 +12,7 @@ from contextlib import asynccontextmanager
 from datetime import UTC, datetime
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 from sqlalchemy import event
 from starlette.concurrency import run_in_threadpool
 
@@ -41,7 +42,7 @@ def utc_now() -> datetime:
 
 def create_app(settings: Settings | None = None, *, clock: Clock | None = None) -> FastAPI:
     """Builds the app; the database is opened by the lifespan, not here."""
-    app = FastAPI(
+    app = FastAPIOffline(  # /docs and /redoc from the package's own assets, not a CDN
         title="Hermes dispatch server",
         version="1.0",
         lifespan=lifespan,

@@ -20,6 +20,9 @@ def alembic_config(database_url: str) -> Config:
 
 def upgrade(database_url: str, revision: str = "head") -> None:
     """Brings the database's schema up to `revision` (the latest by default)."""
+    from server.db import create_private_file
+
+    create_private_file(database_url)
     command.upgrade(alembic_config(database_url), revision)
 
 

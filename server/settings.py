@@ -22,7 +22,7 @@ class Settings(BaseSettings):
     receipt_dwell_s: float | None = None  # auto-confirm receipt after this long (simulation)
     return_to_dock: bool = False  # after a delivery, send the robot back to its home dock
     session_ttl_s: float = 8 * 3600.0
-    cookie_secure: bool = False
+    cookie_secure: bool | None = None  # None: `Secure` unless serving on a loopback address
     db_pool_size: int = 20
     robot_calls_waiting: int = Field(5_000, ge=1)  # queued robot calls at most, then 503
     sqlite_busy_timeout_ms: int = 30_000

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ipaddress
+
 from fastapi import APIRouter, Request, Response
 
 from server.db import SessionDep
@@ -9,6 +11,7 @@ from server.deps import SESSION_COOKIE, NowDep, SettingsDep, StaffDep
 from server.routes.common import ERRORS
 from server.schemas import Login, Principal
 from server.services import staff
+from server.settings import Settings
 
 router = APIRouter(tags=["session"], responses=ERRORS)
 
@@ -38,10 +41,22 @@ def sign_in(
         token,
         httponly=True,
         samesite="lax",
-        secure=settings.cookie_secure,
+        secure=cookie_secure(request, settings),
         max_age=int(settings.session_ttl_s),
     )
     return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
+
+
+def cookie_secure(request: Request, settings: Settings) -> bool:
+    """Whether the cookie is `Secure`: as the settings force it, else unless this server
+    listens on a loopback address (where a browser may speak plain HTTP to it)."""
+    if settings.cookie_secure is not None:
+        return settings.cookie_secure
+    host = (request.scope.get("server") or ("", 0))[0]
+    try:
+        return not ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host != "localhost"
 
 
 @router.get("/session", response_model=Principal)

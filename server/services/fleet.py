@@ -10,7 +10,7 @@ from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.models import Delivery, Leg, Robot, Trip
-from server.services import events, trips
+from server.services import events, staff, trips
 from server.services.maps import MapView
 from server.services.status import publish_robot
 from server.services.trip_change import TripChange
@@ -18,8 +18,11 @@ from server.settings import Settings
 
 
 def sweep(*, session: Session, now: datetime, settings: Settings, view: MapView | None) -> int:
-    """Runs both checks and commits; returns how many robots went offline."""
+    """Runs the checks (offline robots, dwells) and purges expired sessions, committing each;
+    returns how many robots went offline."""
     gone = mark_offline(session=session, now=now, timeout_s=settings.heartbeat_timeout_s)
+    session.commit()
+    staff.purge_expired_sessions(session=session, now=now)
     session.commit()
     if view is not None:
         end_dwells(session=session, now=now, settings=settings, view=view)

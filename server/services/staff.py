@@ -8,7 +8,7 @@ from datetime import datetime, timedelta
 
 from argon2 import PasswordHasher
 from argon2.exceptions import InvalidHashError, VerificationError
-from sqlalchemy import select
+from sqlalchemy import delete, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -77,6 +77,12 @@ def sign_in(
     )
     session.commit()
     return user, token
+
+
+def purge_expired_sessions(*, session: Session, now: datetime) -> int:
+    """Deletes the sessions that have expired; how many (the sweep calls it)."""
+    result = session.execute(delete(StaffSession).where(StaffSession.expires_at <= now))
+    return result.rowcount or 0
 
 
 def sign_out(*, session: Session, token: str) -> None:

@@ -201,5 +201,6 @@ async def hermes(settings, clock) -> AsyncIterator[Hermes]:
                 session=session, name="tests", admin=True, now=clock()
             )
         transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
+        # https, as a browser off loopback speaks to it: the session cookie is `Secure` there
+        async with httpx.AsyncClient(transport=transport, base_url="https://hermes") as client:
             yield Hermes(app, client, clock, secret)

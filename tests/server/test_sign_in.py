@@ -3,8 +3,14 @@ failed attempts per name and per address are held back (429 with `Retry-After`).
 
 from __future__ import annotations
 
-from argon2 import PasswordHasher
+import stat
 
+import httpx
+from argon2 import PasswordHasher
+from sqlalchemy import select
+
+from server.migrate import upgrade
+from server.models import StaffSession
 from server.services import staff
 
 SESSION = "/api/v1/session"
@@ -72,3 +78,34 @@ async def test_a_401_says_how_to_authenticate(hermes):
     response = await hermes.client.get("/api/v1/deliveries")
     assert response.status_code == 401
     assert response.headers["www-authenticate"] == "Bearer"
+
+
+async def test_the_cookie_is_secure_unless_served_on_loopback(hermes):
+    add_user(hermes)
+    answer = await sign_in(hermes, password="correct horse")  # served as https://hermes
+    assert "secure" in answer.headers["set-cookie"].lower()
+    local = httpx.AsyncClient(transport=httpx.ASGITransport(app=hermes.app),
+                              base_url="http://127.0.0.1:8000")  # fmt: skip
+    async with local:
+        answer = await local.post(SESSION, json={"name": "ann", "password": "correct horse"})
+    assert "secure" not in answer.headers["set-cookie"].lower()
+    hermes.app.state.settings.cookie_secure = True  # forced, as HERMES_COOKIE_SECURE=true does
+    async with httpx.AsyncClient(transport=httpx.ASGITransport(app=hermes.app),
+                                 base_url="http://127.0.0.1:8000") as local:  # fmt: skip
+        answer = await local.post(SESSION, json={"name": "ann", "password": "correct horse"})
+    assert "secure" in answer.headers["set-cookie"].lower()
+
+
+async def test_the_sweep_purges_expired_sessions(hermes):
+    add_user(hermes)
+    assert (await sign_in(hermes, password="correct horse")).status_code == 200
+    hermes.clock.advance(hermes.app.state.settings.session_ttl_s + 1)
+    await hermes.sweep()
+    with hermes.db() as session:
+        assert session.scalars(select(StaffSession)).all() == []
+
+
+def test_a_new_sqlite_file_is_owner_only(tmp_path):
+    path = tmp_path / "new.db"
+    upgrade(f"sqlite:///{path}")
+    assert stat.S_IMODE(path.stat().st_mode) == 0o600

@@ -182,6 +182,20 @@ class User(Base):
     created_at: Mapped[datetime] = mapped_column(UTCDateTime)
 
 
+class DeliveryRequestKey(Base):
+    """An `Idempotency-Key` a caller submitted a delivery with: a retry gets that delivery."""
+
+    __tablename__ = "delivery_request_keys"
+    __table_args__ = (UniqueConstraint("caller", "key"),)
+
+    id: Mapped[int] = mapped_column(primary_key=True)
+    caller: Mapped[str] = mapped_column(String(40))  # "user:3", "api_key:7"
+    key: Mapped[str] = mapped_column(String(200))
+    request_hash: Mapped[str] = mapped_column(String(64))  # SHA-256 of the request as sent
+    delivery_id: Mapped[int] = mapped_column(ForeignKey("deliveries.id"))
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime)
+
+
 class StaffSession(Base):
     """A signed-in browser session; the cookie holds the secret, the row its hash."""
 

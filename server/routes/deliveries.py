@@ -4,24 +4,34 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Query, Request
+from fastapi import APIRouter, Header, Query, Request
 
 from server.db import SessionDep
 from server.deps import NowDep, SettingsDep, StaffDep, ViewDep
+from server.protocol import Name
 from server.routes.common import ERRORS, RowId
 from server.schemas import DeliveryCreate, DeliveryRead, DeliveryStatus, EmptyBody, delivery_read
 from server.services import deliveries
+from server.services.request_keys import RequestKey
 from server.services.robot_calls import Call
 
 router = APIRouter(tags=["deliveries"], responses=ERRORS)
 
 
 @router.post("/deliveries", response_model=DeliveryRead, status_code=201)
-async def submit(body: DeliveryCreate, request: Request, _who: StaffDep, now: NowDep):
+async def submit(
+    body: DeliveryCreate,
+    request: Request,
+    who: StaffDep,
+    now: NowDep,
+    idempotency_key: Annotated[Name | None, Header(alias="Idempotency-Key", max_length=200)] = None,
+):
     """Queues a delivery between two buildings joined by open tunnels (the answer says
     `queued`); an idle robot is assigned right after. Both are written by the robots' writer,
-    which writes the robots' rows: the submission never waits for them, nor they for it."""
-    job = Call(deliveries.submit_and_dispatch, now, kwargs={"request": body})
+    which writes the robots' rows: the submission never waits for them, nor they for it.
+    A retry with the same `Idempotency-Key` answers the delivery the first one made."""
+    key = RequestKey(f"{who.kind}:{who.id}", idempotency_key) if idempotency_key else None
+    job = Call(deliveries.submit_and_dispatch, now, kwargs={"request": body, "request_key": key})
     return await request.app.state.robot_writer.run(job)
 
 

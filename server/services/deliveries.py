@@ -13,6 +13,7 @@ from server.schemas import DeliveryCreate, DeliveryRead, delivery_read
 from server.services import trips
 from server.services.errors import Conflict, Invalid, NotFound
 from server.services.maps import MapView
+from server.services.request_keys import RequestKey
 from server.services.status import set_delivery_status
 from server.settings import Settings
 
@@ -20,7 +21,15 @@ CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
 
 
 def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: datetime) -> Delivery:
-    """Validates a mail request (known buildings, an open route between them) and queues it."""
+    """Validates a mail request (known buildings, an open route between them), queues it and
+    commits."""
+    delivery = queue(session=session, request=request, view=view, now=now)
+    session.commit()
+    return delivery
+
+
+def queue(*, session: Session, request: DeliveryCreate, view: MapView, now: datetime) -> Delivery:
+    """Validates a mail request and adds it to the queue, uncommitted."""
     pickup = view.node_of(request.pickup, "pickup")
     destination = view.node_of(request.destination, "destination")
     if pickup == destination:
@@ -41,15 +50,25 @@ def submit(*, session: Session, request: DeliveryCreate, view: MapView, now: dat
     session.add(delivery)
     session.flush()
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
-    session.commit()
     return delivery
 
 
 def submit_and_dispatch(
-    *, session: Session, request: DeliveryCreate, view: MapView, now: datetime
+    *,
+    session: Session,
+    request: DeliveryCreate,
+    view: MapView,
+    now: datetime,
+    request_key: RequestKey | None = None,
 ) -> DeliveryRead:
-    """Queues a mail request (`submit`), then hands it to an idle robot at once (`dispatch`)."""
-    delivery = submit(session=session, request=request, view=view, now=now)
+    """Queues a mail request, then hands it to an idle robot at once (`dispatch`); with a
+    request key the caller used before, the delivery that key made, and nothing new."""
+    if request_key is not None and (earlier := request_key.earlier(session, request)):
+        return delivery_read(get(session=session, delivery_id=earlier))
+    delivery = queue(session=session, request=request, view=view, now=now)
+    if request_key is not None:
+        request_key.keep(session, request, delivery, now)
+    session.commit()
     queued = delivery_read(delivery)
     dispatch(session=session, view=view, now=now)
     return queued

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+
 import pytest
 
 from tests.server.test_bad_input import assert_error
@@ -149,3 +151,31 @@ def test_a_status_sets_the_reason_given_and_some_statuses_clear_an_old_one():
     assert status_change("assigned", None, now) == {"status": "assigned", "updated_at": now}
     for clearing in ("queued", "failed", "cancelled"):  # a move there without a reason
         assert status_change(clearing, None, now)["reason"] is None
+
+
+async def test_a_retry_with_the_same_idempotency_key_is_the_first_delivery(hermes):
+    body = {"sender": "a", "recipient": "b", "pickup": "Building 2", "destination": "Building 4"}
+    headers = {**hermes.staff, "Idempotency-Key": "retry-7f3a"}
+    first = await hermes.client.post("/api/v1/deliveries", json=body, headers=headers)
+    again = await hermes.client.post("/api/v1/deliveries", json=body, headers=headers)
+    assert first.status_code == again.status_code == 201, again.text
+    assert again.json()["id"] == first.json()["id"]
+    listing = (await hermes.client.get("/api/v1/deliveries", headers=hermes.staff)).json()
+    assert [d["id"] for d in listing] == [first.json()["id"]]
+    other = await hermes.client.post("/api/v1/deliveries", json={**body, "recipient": "c"},
+                                     headers=headers)  # fmt: skip
+    assert other.status_code == 409, other.text
+    assert other.json()["error"]["code"] == "idempotency_key_reused"
+    fresh = await hermes.client.post("/api/v1/deliveries", json=body,
+                                     headers={**hermes.staff, "Idempotency-Key": "k2"})  # fmt: skip
+    assert fresh.json()["id"] != first.json()["id"]
+
+
+async def test_concurrent_retries_with_one_key_make_one_delivery(hermes):
+    body = {"sender": "a", "recipient": "b", "pickup": "Building 2", "destination": "Building 4"}
+    headers = {**hermes.staff, "Idempotency-Key": "burst"}
+    answers = await asyncio.gather(
+        *(hermes.client.post("/api/v1/deliveries", json=body, headers=headers) for _ in range(8))
+    )
+    assert {a.status_code for a in answers} == {201}
+    assert len({a.json()["id"] for a in answers}) == 1

@@ -22,7 +22,8 @@ from server.services import robots, staff
 from tests.server.conftest import load_test_maze
 from tests.server.test_stream import LiveServer
 
-CASES_PER_OPERATION = 25
+CASES_PER_OPERATION = 15  # in each mode: valid requests, then requests the schema refuses
+MODES = [schemathesis.GenerationMode.POSITIVE, schemathesis.GenerationMode.NEGATIVE]
 CHECKS = [not_a_server_error, response_schema_conformance, status_code_conformance]
 NOT_GENERATED = {"GET /api/v1/stream"}  # an endless event stream: tested in test_stream.py
 ADMIN_CALLS = {"POST /api/v1/robots", "POST /api/v1/map/tunnels/{tunnel_id}/close",
@@ -40,16 +41,17 @@ def credentials(app, clock) -> dict[str, object]:
     return {"staff": staff_key, "admin": admin_key, "robot": (robot.id, token)}
 
 
-def run_operation(operation, base_url: str, keys: dict) -> tuple[int, list[str]]:
-    """Runs the operation's generated cases; its case count and failures."""
-    label = f"{operation.method.upper()} {operation.path}"
+def run_operation(operation, mode, base_url: str, keys: dict) -> tuple[int, list[str]]:
+    """Runs the operation's generated cases in one mode; its case count and failures."""
+    label = f"{operation.method.upper()} {operation.path} ({mode.value})"
     robot_id, token = keys["robot"]
-    key = keys["admin"] if label in ADMIN_CALLS else keys["staff"]
+    admin = f"{operation.method.upper()} {operation.path}" in ADMIN_CALLS
+    key = keys["admin"] if admin else keys["staff"]
     robot_call = operation.path.startswith("/api/v1/robots/{robot_id}/")
     headers = {"Authorization": f"Bearer {token if robot_call else key}"}
     count, failures = 0, []
 
-    @hypothesis.given(case=operation.as_strategy())
+    @hypothesis.given(case=operation.as_strategy(generation_mode=mode))
     @hypothesis.settings(max_examples=CASES_PER_OPERATION, deadline=None, derandomize=True,
                          database=None, phases=[Phase.explicit, Phase.generate],
                          suppress_health_check=list(HealthCheck))  # fmt: skip
@@ -63,7 +65,10 @@ def run_operation(operation, base_url: str, keys: dict) -> tuple[int, list[str]]
         except Exception as exc:  # every failure is collected and reported
             failures.append(f"{label}: {exc}"[:2000])
 
-    generated()
+    try:
+        generated()
+    except hypothesis.errors.Unsatisfiable:  # nothing to make invalid (no parameters, no body)
+        assert mode is schemathesis.GenerationMode.NEGATIVE, label
     return count, failures
 
 
@@ -83,7 +88,7 @@ async def test_generated_requests_find_no_error(settings, clock):
         AppStatus.should_exit = False  # sse-starlette's flag is process-wide
     print(f"schemathesis: {cases} cases, {len(failures)} failures")
     assert failures == [], "\n\n".join(failures)
-    assert cases >= 10 * CASES_PER_OPERATION
+    assert cases >= 20 * CASES_PER_OPERATION
 
 
 def run_all(spec: dict, base_url: str, keys: dict) -> tuple[int, list[str]]:
@@ -94,7 +99,8 @@ def run_all(spec: dict, base_url: str, keys: dict) -> tuple[int, list[str]]:
         operation = result.ok()
         if f"{operation.method.upper()} {operation.path}" in NOT_GENERATED:
             continue
-        count, found = run_operation(operation, base_url, keys)
-        cases += count
-        failures += found
+        for mode in MODES:
+            count, found = run_operation(operation, mode, base_url, keys)
+            cases += count
+            failures += found
     return cases, failures

@@ -12,13 +12,16 @@ from contextlib import asynccontextmanager
 from datetime import UTC, datetime
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 from sqlalchemy import event
 from starlette.concurrency import run_in_threadpool
 
-from server import errors
+from server import errors, openapi
 from server.db import make_engine, make_session_factory
 from server.routes import deliveries, maps, robots, session, stream
+from server.runtime.limits import Limits, RequestLimits
 from server.runtime.robot_writer import RobotWriter
+from server.runtime.sign_in_guard import SignInGuard
 from server.runtime.stream import EventBus
 from server.services import fleet
 from server.services.errors import NotFound
@@ -39,7 +42,7 @@ def utc_now() -> datetime:
 
 def create_app(settings: Settings | None = None, *, clock: Clock | None = None) -> FastAPI:
     """Builds the app; the database is opened by the lifespan, not here."""
-    app = FastAPI(
+    app = FastAPIOffline(  # /docs and /redoc from the package's own assets, not a CDN
         title="Hermes dispatch server",
         version="1.0",
         lifespan=lifespan,
@@ -47,13 +50,26 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
     )
     app.state.settings = settings or get_settings()
     app.state.clock = clock or utc_now
+    app.state.sign_in_guard = SignInGuard(app.state.clock)
     errors.install(app)
+    openapi.install(app)
+    app.add_middleware(RequestLimits, limits=request_limits(app.state.settings))
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")
     from web.pages import install as install_pages  # the staff pages and live map (web/)
 
     install_pages(app)
     return app
+
+
+def request_limits(settings: Settings) -> Limits:
+    """The bounds every request is held to, from the settings."""
+    return Limits(
+        body_bytes=settings.max_body_bytes,
+        header_bytes=settings.max_header_bytes,
+        url_bytes=settings.max_url_bytes,
+        read_timeout_s=settings.read_timeout_s,
+    )
 
 
 @asynccontextmanager

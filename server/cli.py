@@ -20,7 +20,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     migrate = subparsers.add_parser("migrate", help="upgrade the database schema to the latest")
     _db_option(migrate)
     migrate.add_argument(
-        "--map", metavar="FILE", help="also import this tunnel map if none is stored"
+        "--map",
+        metavar="MAP",
+        help="also import this tunnel map (a file, or a shipped map's "
+        "name: test-maze, carleton) if none is stored",
     )
     migrate.set_defaults(handler=cmd_migrate)
     _register_create(subparsers, "users", "a staff account", cmd_users_create, password=True)
@@ -38,9 +41,9 @@ def _add_serve(subparsers: argparse._SubParsersAction) -> None:
     _db_option(serve)
     serve.add_argument(
         "--map",
-        metavar="FILE",
-        help="tunnel-map file to import if no map is "
-        f"stored (default: the shipped {DEFAULT_MAP!r} map)",
+        metavar="MAP",
+        help="tunnel map to import if none is stored: a file, or a shipped map's name "
+        f"(default: the shipped {DEFAULT_MAP!r} map)",
     )
     serve.add_argument("--host", default="127.0.0.1", help="address to listen on (%(default)s)")
     serve.add_argument("--port", type=int, default=8000, help="port to listen on (%(default)s)")
@@ -123,7 +126,14 @@ def cmd_serve(args: argparse.Namespace) -> int:
         database_url=url, load_dwell_s=args.load_dwell, receipt_dwell_s=args.receipt_dwell, **extra
     )
     print(f"serving on http://{args.host}:{args.port} (docs at /docs), database {_safe(url)}")
-    uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="info")
+    uvicorn.run(
+        create_app(settings),
+        host=args.host,
+        port=args.port,
+        log_level="info",
+        h11_max_incomplete_event_size=settings.max_header_bytes,  # request line and headers
+        timeout_keep_alive=5,  # an idle keep-alive connection is closed after 5 s
+    )
     return 0
 
 
@@ -131,9 +141,9 @@ def _ensure_map(url: str, map_file: str | None) -> int:
     """Imports the given (or the shipped campus) map when the database has none."""
     from server.services.errors import Invalid
     from server.services.maps import current_map_key, import_map
-    from sim.tunnel_map import shipped_map_path
+    from sim.tunnel_map import map_path
 
-    path = Path(map_file) if map_file else shipped_map_path(DEFAULT_MAP)
+    path = map_path(map_file or DEFAULT_MAP)
     with _open(url) as session:
         if current_map_key(session) is not None:
             return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -10,6 +11,7 @@ from fastapi.responses import JSONResponse
 from sqlalchemy.exc import DBAPIError, InterfaceError, OperationalError
 from sqlalchemy.exc import TimeoutError as SQLAlchemyTimeout
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 
 from server.services.errors import DomainError
 
@@ -34,14 +36,23 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(Exception, _unexpected)
 
 
+METHODS = ("GET", "HEAD", "POST", "PUT", "PATCH", "DELETE")
 RETRY_AFTER_S = "1"  # what a briefly overloaded server asks a client to wait
 
 
 async def _domain(_request: Request, exc: DomainError) -> JSONResponse:
     response = error_response(exc.status, exc.code, exc.message, exc.field)
-    if exc.status == 503:
-        response.headers["Retry-After"] = RETRY_AFTER_S
+    if exc.status in (429, 503):
+        wait = getattr(exc, "retry_after_s", None)
+        response.headers["Retry-After"] = RETRY_AFTER_S if wait is None else _seconds(wait)
+    if exc.status == 401:
+        response.headers["WWW-Authenticate"] = "Bearer"
     return response
+
+
+def _seconds(wait: float) -> str:
+    """A `Retry-After` value: whole seconds, at least 1."""
+    return str(max(1, math.ceil(wait)))
 
 
 async def _validation(_request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -59,11 +70,31 @@ async def _validation(_request: Request, exc: RequestValidationError) -> JSONRes
     )
 
 
-async def _http(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
+async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    """Starlette's own refusals in the contract's body; its 400 is a body it could not decode
+    (invalid UTF-8, nesting too deep), which is malformed JSON like any other."""
+    if exc.status_code == 400:
+        return error_response(
+            422, "malformed_json", "the body is not valid JSON (encoding or nesting)", "body"
+        )
     codes = {404: "not_found", 405: "method_not_allowed", 401: "unauthenticated"}
-    return error_response(
+    response = error_response(
         exc.status_code, codes.get(exc.status_code, "http_error"), str(exc.detail)
     )
+    response.headers.update(exc.headers or {})
+    if exc.status_code == 405:
+        response.headers["Allow"] = ", ".join(_allowed(request))
+    return response
+
+
+def _allowed(request: Request) -> list[str]:
+    """The methods some route takes at the request's path (Starlette names only the first's)."""
+    routes = request.app.router.routes
+    return [
+        method
+        for method in METHODS
+        if any(r.matches({**request.scope, "method": method})[0] == Match.FULL for r in routes)
+    ]
 
 
 async def _database(request: Request, exc: DBAPIError) -> JSONResponse:

@@ -17,6 +17,7 @@ from sqlalchemy.orm import Session
 from server.deps import SESSION_COOKIE
 from server.models import Event, Trip
 from server.routes.maps import get_map as map_route
+from server.routes.session import guarded_sign_in
 from server.routes.session import set_session_cookie as session_cookie
 from server.schemas import (
     DeliveryCreate,
@@ -69,17 +70,16 @@ def signed_in(request: Request, session: Session) -> Principal | None:
 
 
 def sign_in(request: Request, session: Session, name: str, password: str) -> str:
-    """Checks the password and opens a session; returns its secret (Unauthenticated if wrong)."""
-    ttl_s = request.app.state.settings.session_ttl_s
-    _user, token = staff.sign_in(
-        session=session, name=name, password=password, now=_now(request), ttl_s=ttl_s
-    )
+    """Checks the password under the server's attempt limit and opens a session; returns its
+    secret (Unauthenticated if wrong, TooManyAttempts while locked out)."""
+    settings = request.app.state.settings
+    _user, token = guarded_sign_in(request, session, name, password, _now(request), settings)
     return token
 
 
 def set_session_cookie(request: Request, response: Response, token: str) -> None:
     """Sets the session cookie as the API's `POST /session` does."""
-    session_cookie(response, token, request.app.state.settings)
+    session_cookie(request, response, token, request.app.state.settings)
 
 
 def sign_out(request: Request, session: Session, response: Response) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ipaddress
+
 from fastapi import APIRouter, Request, Response
 
 from server.db import SessionDep
@@ -16,30 +18,54 @@ router = APIRouter(tags=["session"], responses=ERRORS)
 
 @router.post("/session", response_model=Principal)
 def sign_in(
-    body: Login, response: Response, session: SessionDep, now: NowDep, settings: SettingsDep
+    body: Login,
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    now: NowDep,
+    settings: SettingsDep,
 ):
-    """Checks the password and sets the session cookie."""
-    user, token = staff.sign_in(
-        session=session,
-        name=body.name,
-        password=body.password,
-        now=now,
-        ttl_s=settings.session_ttl_s,
-    )
-    set_session_cookie(response, token, settings)
+    """Checks the password and sets the session cookie (429 with `Retry-After` after too many
+    failed attempts on the name or from the address)."""
+    user, token = guarded_sign_in(request, session, body.name, body.password, now, settings)
+    set_session_cookie(request, response, token, settings)
     return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
 
 
-def set_session_cookie(response: Response, token: str, settings: Settings) -> None:
+def guarded_sign_in(request: Request, session, name: str, password: str, now, settings: Settings):
+    """`staff.sign_in` under the attempt limit of the name and the address (for the API's
+    sign-in and the pages' alike): the user and the session's secret."""
+    address = request.client.host if request.client else "unknown"
+    with request.app.state.sign_in_guard.attempt(name=name, address=address):
+        return staff.sign_in(
+            session=session, name=name, password=password, now=now, ttl_s=settings.session_ttl_s
+        )
+
+
+def set_session_cookie(
+    request: Request, response: Response, token: str, settings: Settings
+) -> None:
     """Sets the session cookie (for the API's sign-in and the pages' alike)."""
     response.set_cookie(
         SESSION_COOKIE,
         token,
         httponly=True,
         samesite="lax",
-        secure=settings.cookie_secure,
+        secure=cookie_secure(request, settings),
         max_age=int(settings.session_ttl_s),
     )
+
+
+def cookie_secure(request: Request, settings: Settings) -> bool:
+    """Whether the cookie is `Secure`: as the settings force it, else unless this server
+    listens on a loopback address (where a browser may speak plain HTTP to it)."""
+    if settings.cookie_secure is not None:
+        return settings.cookie_secure
+    host = (request.scope.get("server") or ("", 0))[0]
+    try:
+        return not ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return host != "localhost"
 
 
 @router.get("/session", response_model=Principal)

@@ -173,7 +173,7 @@ async def _pages(database: tuple[str, str]) -> AsyncIterator[Pages]:
     app = create_app(settings, clock=clock)
     async with app.router.lifespan_context(app):
         transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
+        async with httpx.AsyncClient(transport=transport, base_url="https://hermes") as client:
             yield Pages(app, client, clock, key)
 
 

@@ -62,13 +62,16 @@ async def test_the_servers_own_refusals_are_shown_beside_their_field(pages):
     assert await pages.deliveries() == []
 
 
-async def test_user_text_is_escaped_and_its_hidden_characters_shown(pages):
+async def test_user_text_is_escaped_and_hidden_characters_are_refused_beside_their_field(pages):
     await pages.sign_in()
-    answer = await submit(pages, sender="<script>alert(1)</script>", recipient="Eve\u202eevil\x07")
+    answer = await submit(pages, sender="<script>alert(1)</script>")
     tracking = (await pages.client.get(answer.headers["location"])).text
     assert "<script>alert" not in tracking
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in tracking
-    assert "<bdi>Eve⟨U+202E⟩evil⟨U+0007⟩</bdi>" in tracking and "\u202e" not in tracking
+    refused = await submit(pages, recipient="Eve\u202eevil")
+    assert refused.status_code == 422
+    assert "U+202E" in error_of(refused.text, "recipient")
+    assert len(await pages.deliveries()) == 1
 
 
 async def test_the_list_filters_by_status_and_finds_by_search(pages):

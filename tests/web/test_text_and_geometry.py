@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from server.protocol import Pose
 from server.schemas import MapRead, NodeRead, RobotRead, TunnelRead
+from server.schemas import PoseRead as Pose
 from web import map_svg
 from web.text import event_value, user_text, visible
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from server.protocol import Pose
+from server.schemas import PoseRead as Pose
 from tests.web.view3d_support import delivery_message, robot_message, trip_message
 from web.view3d.feed import backoff_s
 from web.view3d.fleet import FleetState, apply_event, disconnected, from_snapshot, with_map

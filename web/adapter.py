@@ -35,6 +35,7 @@ from server.schemas import (
 from server.services import deliveries, maps, robots, staff
 from server.services.deliveries import CANCELLABLE
 from server.services.errors import DomainError, Invalid, NotFound
+from server.services.request_keys import RequestKey
 from server.services.robot_calls import Call
 
 __all__ = ["CANCELLABLE", "DomainError", "Invalid", "NotFound", "STATUSES", "PRIORITIES"]
@@ -93,12 +94,16 @@ def sign_out(request: Request, session: Session, response: Response) -> None:
 # --- deliveries -------------------------------------------------------------------------
 
 
-def submit_delivery(request: Request, session: Session, body: DeliveryCreate) -> DeliveryRead:
+def submit_delivery(request: Request, session: Session, body: DeliveryCreate, who: Principal,
+                    key: str | None) -> DeliveryRead:
     """Queues a delivery through the server's one validation and dispatch, written by the
-    robots' writer as the API's submissions are (called from a page's worker thread); the
-    page's own transaction ends first, so that it holds no lock the writer waits for."""
+    robots' writer as the API's submissions are (called from a page's worker thread); a `key`
+    sent before answers its delivery, as `Idempotency-Key` does. The page's own transaction
+    ends first, so that it holds no lock the writer waits for."""
     session.commit()
-    job = Call(deliveries.submit_and_dispatch, _now(request), kwargs={"request": body})
+    request_key = RequestKey(f"{who.kind}:{who.id}", key) if key else None
+    job = Call(deliveries.submit_and_dispatch, _now(request),
+               kwargs={"request": body, "request_key": request_key})
     return anyio.from_thread.run(request.app.state.robot_writer.run, job)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import secrets
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
@@ -60,21 +61,26 @@ def new_delivery(request: Request, user: UserDep, form: FormDep, session: Sessio
     """Submits the form through the server's validation: the tracking page, or the errors."""
     values = {name: form.get(name, "").strip() for name in FIELDS}
     body, errors = forms.parse(DeliveryCreate, {**values, "note": values["note"] or None})
+    raw = form.get("request_key", "")[:64]
+    key = raw if raw.isascii() and raw.isalnum() else None  # sent twice: one delivery
     if body is not None:
         try:
-            delivery = adapter.submit_delivery(request, session, body)
+            delivery = adapter.submit_delivery(request, session, body, user, key)
         except adapter.DomainError as exc:
             session.rollback()
             errors = forms.domain_error(exc)
         else:
             return see_other(f"/deliveries/{delivery.id}?done=submitted")
-    return _form_page(request, session, values, errors, status=422)
+    return _form_page(request, session, values, errors, status=422, key=key)
 
 
-def _form_page(request: Request, session, values: dict, errors: dict, status: int = 200):
+def _form_page(request: Request, session, values: dict, errors: dict, status: int = 200,
+               key: str | None = None):
+    """The form; its `request_key` makes a second send of the same form (a double click, a
+    retry after a dropped connection) answer the delivery the first one made."""
     return render(request, "new_delivery.html", code=status, title="New delivery",
                   values=values, errors=errors, buildings=adapter.building_names(request, session),
-                  priorities=adapter.PRIORITIES)
+                  priorities=adapter.PRIORITIES, request_key=key or secrets.token_hex(16))
 
 
 @router.get("/deliveries/{delivery_id}")

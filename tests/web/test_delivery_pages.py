@@ -119,3 +119,18 @@ async def test_an_unknown_delivery_is_a_page_saying_so(pages):
     await pages.sign_in()
     answer = await pages.client.get("/deliveries/999")
     assert answer.status_code == 404 and "There is no delivery #999." in answer.text
+
+
+async def test_the_same_form_sent_twice_makes_one_delivery(pages):
+    await pages.sign_in()
+    form = (await pages.client.get("/deliveries/new")).text
+    key = re.search(r'name="request_key" value="([0-9a-f]+)"', form).group(1)
+    first = await submit(pages, request_key=key)
+    again = await submit(pages, request_key=key)  # a double click, or a retry after a drop
+    assert first.status_code == again.status_code == 303
+    assert first.headers["location"] == again.headers["location"]
+    other = await submit(pages, request_key=key[::-1])  # another form: another delivery
+    assert other.headers["location"] != first.headers["location"]
+    assert len(await pages.deliveries()) == 2
+    fresh = (await pages.client.get("/deliveries/new")).text
+    assert f'value="{key}"' not in fresh  # each form its own key

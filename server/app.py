@@ -37,6 +37,11 @@ def utc_now() -> datetime:
     return datetime.now(UTC)
 
 
+def in_utc(clock: Clock) -> Clock:
+    """The clock's readings as UTC instants, whatever zone it keeps (answers give UTC)."""
+    return lambda: clock().astimezone(UTC)
+
+
 def create_app(settings: Settings | None = None, *, clock: Clock | None = None) -> FastAPI:
     """Builds the app; the database is opened by the lifespan, not here."""
     app = FastAPI(
@@ -46,7 +51,7 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
         description="Campus mail robots: deliveries, trips, navigation, live stream.",
     )
     app.state.settings = settings or get_settings()
-    app.state.clock = clock or utc_now
+    app.state.clock = in_utc(clock) if clock else utc_now
     errors.install(app)
     for module in (robots, deliveries, maps, session, stream):
         app.include_router(module.router, prefix="/api/v1")

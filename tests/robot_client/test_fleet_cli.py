@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import json
-import socket
 import subprocess
 import sys
-import time
 
 import httpx
 import pytest
 
 from hermes_cli import main
 from sim.tunnel_map import shipped_map_path
+from tests.served import serve
 
 
 def test_a_fleet_needs_the_admin_key(capsys):
@@ -27,12 +26,6 @@ def test_an_unreachable_server_is_named(capsys, tmp_path):
     assert "cannot reach http://127.0.0.1:9" in capsys.readouterr().err
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def served(tmp_path):
     """A real `hermes serve` on the test maze (dwell 1 s), and an admin key."""
@@ -40,24 +33,10 @@ def served(tmp_path):
     key = json.loads(subprocess.run(
         [sys.executable, "-m", "hermes_cli", "keys", "create", "fleet", "--admin", "--json",
          "--db", db], check=True, capture_output=True, text=True).stdout)["key"]
-    port = free_port()
-    server = subprocess.Popen(
-        [sys.executable, "-m", "hermes_cli", "serve", "--db", db, "--port", str(port),
-         "--map", str(shipped_map_path("test-maze")), "--load-dwell", "1", "--receipt-dwell", "1"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    url, headers = f"http://127.0.0.1:{port}", {"Authorization": f"Bearer {key}"}
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/api/v1/map", headers=headers).is_success:
-                break
-        except httpx.TransportError:
-            time.sleep(0.1)
-    try:
-        yield url, key
-    finally:
-        server.terminate()
-        server.wait(10)
+    args = ("--db", db, "--map", str(shipped_map_path("test-maze")), "--load-dwell", "1",
+            "--receipt-dwell", "1")
+    with serve(*args, cwd=tmp_path) as server:
+        yield server.url, key
 
 
 def test_the_fleet_delivers_mail_submitted_to_a_running_server(served, tmp_path, capsys):

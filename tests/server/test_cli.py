@@ -3,11 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import socket
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import httpx
@@ -18,6 +13,7 @@ from sqlalchemy.orm import Session
 import hermes_cli
 from server.models import ApiKey, Robot, User
 from server.services.staff import hash_token
+from tests.served import serve
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -91,50 +87,11 @@ def test_a_broken_map_file_is_refused_with_the_element(tmp_path, capsys):
     assert code == 1 and "cannot import map" in err and "Q" in err
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
 @pytest.mark.slow
 def test_serve_migrates_imports_the_campus_map_and_answers(tmp_path):
-    port = _free_port()
-    env = {**os.environ, "PYTHONPATH": str(REPO)}
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "hermes_cli",
-            "serve",
-            "--db",
-            str(tmp_path / "s.db"),
-            "--port",
-            str(port),
-        ],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        spec = _wait_for(f"http://127.0.0.1:{port}/openapi.json")
+    with serve("--db", str(tmp_path / "s.db"), cwd=tmp_path) as served:
+        spec = httpx.get(f"{served.url}/openapi.json", timeout=5).json()
         assert "/api/v1/robots/{robot_id}/beacon" in spec["paths"]
-        unauth = httpx.get(f"http://127.0.0.1:{port}/api/v1/map", timeout=5)
+        unauth = httpx.get(f"{served.url}/api/v1/map", timeout=5)
         assert unauth.status_code == 401 and unauth.json()["error"]["code"] == "unauthenticated"
-    finally:
-        proc.terminate()
-        output = proc.communicate(timeout=15)[0]
-    assert "imported map 'carleton'" in output
-
-
-def _wait_for(url: str) -> dict:
-    deadline = time.monotonic() + 30
-    while True:
-        try:
-            return httpx.get(url, timeout=2).json()
-        except httpx.TransportError:
-            if time.monotonic() > deadline:
-                raise
-            time.sleep(0.2)
+    assert "imported map 'carleton'" in served.output

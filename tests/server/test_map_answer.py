@@ -4,7 +4,6 @@ gives it (or as the format derives it when the file leaves it out)."""
 from __future__ import annotations
 
 import copy
-import json
 from collections.abc import AsyncIterator
 
 import httpx
@@ -12,7 +11,13 @@ import pytest
 
 from server.app import create_app
 from server.services import maps, staff
-from sim.tunnel_map import shipped_map_path
+from tests.server.map_files import (
+    file_nodes,
+    file_tunnels,
+    served_nodes,
+    served_tunnels,
+    shipped,
+)
 
 
 class MapServer:
@@ -42,37 +47,6 @@ async def server(settings, clock) -> AsyncIterator[MapServer]:
         transport = httpx.ASGITransport(app=app)
         async with httpx.AsyncClient(transport=transport, base_url="http://hermes") as client:
             yield MapServer(app, client, clock, key)
-
-
-def shipped(name: str) -> dict:
-    return json.loads(shipped_map_path(name).read_text())
-
-
-def file_nodes(data: dict) -> dict[str, tuple]:
-    """Each node of a map file: (kind, building, x, y); an intersection may have no building."""
-    return {n["name"]: (n["kind"], n.get("building"), n["x"], n["y"]) for n in data["nodes"]}
-
-
-def file_tunnels(data: dict) -> set[tuple]:
-    """Each tunnel of a map file: both ends with their sides, its length, width and openness."""
-    width = data["tunnel_width_m"]
-    return {
-        (t["a"], t["side_a"], t["b"], t["side_b"], t["length_m"], t.get("width_m", width),
-         t.get("open", True))
-        for t in data["tunnels"]
-    }
-
-
-def served_nodes(answer: dict) -> dict[str, tuple]:
-    return {n["name"]: (n["kind"], n["building"], n["x"], n["y"]) for n in answer["nodes"]}
-
-
-def served_tunnels(answer: dict) -> set[tuple]:
-    width = answer["tunnel_width_m"]
-    return {
-        (t["a"], t["side_a"], t["b"], t["side_b"], t["length_m"], t["width_m"] or width, t["open"])
-        for t in answer["tunnels"]
-    }
 
 
 def with_changes(data: dict) -> dict:

@@ -11,7 +11,8 @@ REPO = Path(__file__).resolve().parent.parent
 
 # The package that owns each command of README's table
 OWNERS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
-          "users": "server", "keys": "server", "robots": "server", "demo": "web"}
+          "users": "server", "keys": "server", "robots": "server", "demo": "web",
+          "view": "web.view3d"}
 
 
 def _listed_commands() -> dict[str, str]:
@@ -42,7 +43,7 @@ def test_every_package_contributes_its_commands():
     parser = hermes_cli.build_parser()
     argv = {"agent": ["agent", "replay", "a.asl", "b"], "map": ["map", "validate", "m.json"],
             "users": ["users", "create", "ann"], "keys": ["keys", "create", "k"],
-            "robots": ["robots", "create", "r1"]}
+            "robots": ["robots", "create", "r1"], "view": ["view", "--server", "http://h"]}
     for command, package in OWNERS.items():
         args = parser.parse_args(argv.get(command, [command]))
         assert args.handler.__module__ == f"{package}.cli", command

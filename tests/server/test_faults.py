@@ -103,19 +103,19 @@ async def test_a_restart_loses_nothing(settings, clock):
     async with first.router.lifespan_context(first):
         load_test_maze(first, clock)
         hermes = await _hermes(first, clock, Hermes)
-        robot, delivery, start = await hermes._robot
+        robot, delivery, start = await _robot_on_pickup_leg(hermes)
         assert (await hermes.beacon(robot, "I1"))["instruction"] == "l_turn"
         await hermes.client.aclose()
     second = create_app(settings, clock=clock)
     async with second.router.lifespan_context(second):
-        hermes = await _hermes(second, clock, Hermes, robot=robot)
+        hermes = await _hermes(second, clock, Hermes)
         assert await hermes.request_trip(robot) == start
         assert (await hermes.beacon(robot, "B2"))["instruction"] == "dock"
         assert (await hermes.delivery(delivery["id"]))["status"] == "picking_up"
         await hermes.client.aclose()
 
 
-async def _hermes(app, clock, cls, robot=None):
+async def _hermes(app, clock, cls):
     from server.services import staff
 
     with app.state.session_factory() as session:
@@ -123,10 +123,7 @@ async def _hermes(app, clock, cls, robot=None):
             session=session, name=f"k{id(app)}", admin=True, now=clock()
         )
     client = httpx.AsyncClient(transport=httpx.ASGITransport(app=app), base_url="http://h")
-    hermes = cls(app, client, clock, key)
-    if robot is None:
-        hermes._robot = _robot_on_pickup_leg(hermes)
-    return hermes
+    return cls(app, client, clock, key)
 
 
 async def test_closing_a_tunnel_refuses_deliveries_it_disconnects(hermes):

@@ -40,6 +40,11 @@ def utc_now() -> datetime:
     return datetime.now(UTC)
 
 
+def in_utc(clock: Clock) -> Clock:
+    """The clock's readings as UTC instants, whatever zone it keeps (answers give UTC)."""
+    return lambda: clock().astimezone(UTC)
+
+
 def create_app(settings: Settings | None = None, *, clock: Clock | None = None) -> FastAPI:
     """Builds the app; the database is opened by the lifespan, not here."""
     app = FastAPIOffline(  # /docs and /redoc from the package's own assets, not a CDN
@@ -49,7 +54,7 @@ def create_app(settings: Settings | None = None, *, clock: Clock | None = None) 
         description="Campus mail robots: deliveries, trips, navigation, live stream.",
     )
     app.state.settings = settings or get_settings()
-    app.state.clock = clock or utc_now
+    app.state.clock = in_utc(clock) if clock else utc_now
     app.state.sign_in_guard = SignInGuard(app.state.clock)
     errors.install(app)
     openapi.install(app)

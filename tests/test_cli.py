@@ -43,7 +43,7 @@ def test_every_package_contributes_its_commands():
     parser = hermes_cli.build_parser()
     argv = {"agent": ["agent", "replay", "a.asl", "b"], "map": ["map", "validate", "m.json"],
             "users": ["users", "create", "ann"], "keys": ["keys", "create", "k"],
-            "robots": ["robots", "create", "r1"]}
+            "robots": ["robots", "create", "r1"], "view": ["view", "--server", "http://h"]}
     for command, package in OWNERS.items():
         args = parser.parse_args(argv.get(command, [command]))
         assert args.handler.__module__.split(".")[0] == package, command

@@ -116,16 +116,13 @@ def cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from server.app import create_app
-    from server.settings import Settings
 
     url = database_url(args.db)
     if (code := _ensure_map(url, args.map)) != 0:
         return code
-    extra = {"stream_fanout": True} if args.stream_fanout else {}  # else HERMES_STREAM_FANOUT
-    settings = Settings(
-        database_url=url, load_dwell_s=args.load_dwell, receipt_dwell_s=args.receipt_dwell, **extra
-    )
-    print(f"serving on http://{args.host}:{args.port} (docs at /docs), database {_safe(url)}")
+    settings = serve_settings(args, url)
+    where = f"http://{args.host}:{args.port}" if args.port else f"a free port of {args.host}"
+    print(f"serving on {where} (docs at /docs), database {_safe(url)}")
     uvicorn.run(
         create_app(settings),
         host=args.host,
@@ -135,6 +132,15 @@ def cmd_serve(args: argparse.Namespace) -> int:
         timeout_keep_alive=5,  # an idle keep-alive connection is closed after 5 s
     )
     return 0
+
+
+def serve_settings(args: argparse.Namespace, url: str):
+    """The server's settings: the flags given, else the `HERMES_*` environment, else defaults."""
+    from server.settings import Settings
+
+    given = {"load_dwell_s": args.load_dwell, "receipt_dwell_s": args.receipt_dwell,
+             "stream_fanout": args.stream_fanout or None}
+    return Settings(database_url=url, **{k: v for k, v in given.items() if v is not None})
 
 
 def _ensure_map(url: str, map_file: str | None) -> int:

@@ -102,3 +102,19 @@ def test_serve_migrates_imports_the_campus_map_and_answers(tmp_path):
         unauth = httpx.get(f"{served.url}/api/v1/map", timeout=5)
         assert unauth.status_code == 401 and unauth.json()["error"]["code"] == "unauthenticated"
     assert "imported map 'carleton'" in served.output
+
+
+def test_serve_takes_its_dwell_and_fanout_from_the_flags_else_from_the_environment(monkeypatch):
+    from server.cli import serve_settings
+
+    parser = hermes_cli.build_parser()
+    monkeypatch.setenv("HERMES_LOAD_DWELL_S", "7.5")
+    monkeypatch.setenv("HERMES_RECEIPT_DWELL_S", "9")
+    plain = serve_settings(parser.parse_args(["serve"]), "sqlite:///x.db")
+    assert (plain.load_dwell_s, plain.receipt_dwell_s, plain.stream_fanout) == (7.5, 9.0, False)
+    flagged = serve_settings(
+        parser.parse_args(["serve", "--load-dwell", "2", "--stream-fanout"]), "sqlite:///x.db"
+    )
+    assert (flagged.load_dwell_s, flagged.receipt_dwell_s) == (2.0, 9.0)
+    assert flagged.stream_fanout
+    assert flagged.database_url == "sqlite:///x.db"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 
 import httpx
 import pytest
@@ -179,31 +180,36 @@ async def test_robot_events_are_logged(hermes):
     assert events[1].data["detail"] == "lidar timeout"
 
 
-async def test_a_database_that_stays_busy_is_a_503_not_a_crash(tmp_path, clock, sqlite_template):
+@contextlib.asynccontextmanager
+async def _maze_app(path, clock, sqlite_template, **settings):
+    """The app on a copy of the migrated SQLite file with these settings, the test maze and one
+    robot: (app, client, robot id, its token)."""
     import shutil
 
     from server.settings import Settings
     from tests.server.conftest import load_test_maze
 
-    shutil.copyfile(sqlite_template, tmp_path / "busy.db")
-    settings = Settings(
-        database_url=f"sqlite:///{tmp_path / 'busy.db'}",
-        background_sweep=False,
-        sqlite_busy_timeout_ms=200,
-    )
-    app = create_app(settings, clock=clock)
+    shutil.copyfile(sqlite_template, path)
+    config = Settings(database_url=f"sqlite:///{path}", background_sweep=False, **settings)
+    app = create_app(config, clock=clock)
     async with app.router.lifespan_context(app):
         load_test_maze(app, clock)
         robot_id, token = _make_robot(app, clock)
         transport = httpx.ASGITransport(app=app)
         async with httpx.AsyncClient(transport=transport, base_url="http://h") as client:
-            with app.state.session_factory() as holder:
-                holder.execute(select(Event.id)).all()  # holds SQLite's one connection
-                response = await client.post(
-                    f"/api/v1/robots/{robot_id}/beacon",
-                    json={"beacon": "I1"},
-                    headers={"Authorization": f"Bearer {token}"},
-                )
+            yield app, client, robot_id, token
+
+
+async def test_a_database_that_stays_busy_is_a_503_not_a_crash(tmp_path, clock, sqlite_template):
+    busy = _maze_app(tmp_path / "busy.db", clock, sqlite_template, sqlite_busy_timeout_ms=200)
+    async with busy as (app, client, robot_id, token):
+        with app.state.session_factory() as holder:
+            holder.execute(select(Event.id)).all()  # holds SQLite's one connection
+            response = await client.post(
+                f"/api/v1/robots/{robot_id}/beacon",
+                json={"beacon": "I1"},
+                headers={"Authorization": f"Bearer {token}"},
+            )
     assert_error(response, 503, "database_busy")
     assert response.headers["retry-after"] == "1"
 
@@ -234,40 +240,25 @@ async def test_a_full_queue_of_robot_calls_is_a_503_with_retry_after(
 ):
     """Past `robot_calls_waiting` queued calls the server is overloaded: it says so at once
     (503, the error body, `Retry-After`), and the calls it took are answered once it can."""
-    import shutil
-
-    from server.settings import Settings
-    from tests.server.conftest import load_test_maze
-
-    shutil.copyfile(sqlite_template, tmp_path / "full.db")
-    settings = Settings(
-        database_url=f"sqlite:///{tmp_path / 'full.db'}",
-        background_sweep=False,
-        robot_calls_waiting=1,
-    )
-    app = create_app(settings, clock=clock)
-    async with app.router.lifespan_context(app):
-        load_test_maze(app, clock)
-        robot_id, token = _make_robot(app, clock)
-        transport = httpx.ASGITransport(app=app)
-        async with httpx.AsyncClient(transport=transport, base_url="http://h") as client:
-            body, headers = (
-                {"layer": "idle", "battery": 1.0, "docked": True},
-                {"Authorization": f"Bearer {token}"},
+    full = _maze_app(tmp_path / "full.db", clock, sqlite_template, robot_calls_waiting=1)
+    async with full as (app, client, robot_id, token):
+        body, headers = (
+            {"layer": "idle", "battery": 1.0, "docked": True},
+            {"Authorization": f"Bearer {token}"},
+        )
+        holder = app.state.session_factory()
+        holder.execute(select(Event.id)).all()  # holds SQLite's one connection
+        calls = [
+            asyncio.create_task(
+                client.post(f"/api/v1/robots/{robot_id}/state", json=body, headers=headers)
             )
-            holder = app.state.session_factory()
-            holder.execute(select(Event.id)).all()  # holds SQLite's one connection
-            calls = [
-                asyncio.create_task(
-                    client.post(f"/api/v1/robots/{robot_id}/state", json=body, headers=headers)
-                )
-                for _ in range(5)
-            ]
-            async with asyncio.timeout(10):  # the writer holds one, one may wait
-                while sum(call.done() for call in calls) < 3:
-                    await asyncio.sleep(0.01)
-            holder.close()
-            answers = await asyncio.gather(*calls)
+            for _ in range(5)
+        ]
+        async with asyncio.timeout(10):  # the writer holds one, one may wait
+            while sum(call.done() for call in calls) < 3:
+                await asyncio.sleep(0.01)
+        holder.close()
+        answers = await asyncio.gather(*calls)
     refused = [a for a in answers if a.status_code == 503]
     taken = [a for a in answers if a.status_code == 200]  # one or two: the writer's, the queue's
     assert len(refused) >= 3 and 1 <= len(taken) == 5 - len(refused)

@@ -5,13 +5,14 @@
 
 from __future__ import annotations
 
+import html
 import os
 from pathlib import Path
 from typing import Annotated, Any
 from urllib.parse import quote
 
 from fastapi import Depends, FastAPI, Request
-from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from fastapi.responses import HTMLResponse, Response
 from fastapi.staticfiles import StaticFiles
 from fastapi.templating import Jinja2Templates
 
@@ -76,9 +77,12 @@ def render(request: Request, template: str, code: int = 200, **context: Any) -> 
     return response
 
 
-def see_other(url: str) -> RedirectResponse:
-    """The answer to a form that worked: go to this page (303, so a reload does not repost)."""
-    return RedirectResponse(url, status_code=303)
+def see_other(url: str) -> HTMLResponse:
+    """The answer to a form that worked: go to this page (303, so a reload does not repost),
+    with a link to it for a client that does not follow redirects."""
+    link = html.escape(url, quote=True)
+    body = f'<!doctype html><title>See other</title><p><a href="{link}">Continue</a></p>'
+    return HTMLResponse(body, status_code=303, headers={"location": url})
 
 
 async def checked_form(request: Request) -> dict[str, str]:

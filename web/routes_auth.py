@@ -23,8 +23,11 @@ def safe_next(target: str | None) -> str:
 
 @router.get("/")
 def front(request: Request, session: SessionDep):
-    """The front page: the deliveries for staff signed in, else the sign-in form."""
-    return see_other("/deliveries" if adapter.signed_in(request, session) else "/signin")
+    """The front page: the sign-in form itself (200) for a visitor, the deliveries for staff
+    signed in."""
+    if adapter.signed_in(request, session):
+        return see_other("/deliveries")
+    return sign_in_form(request, session, next="/deliveries")
 
 
 @router.get("/signin")

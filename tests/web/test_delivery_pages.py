@@ -134,3 +134,12 @@ async def test_the_same_form_sent_twice_makes_one_delivery(pages):
     assert len(await pages.deliveries()) == 2
     fresh = (await pages.client.get("/deliveries/new")).text
     assert f'value="{key}"' not in fresh  # each form its own key
+
+
+async def test_the_front_page_is_the_sign_in_form_then_the_deliveries(pages):
+    front = await pages.client.get("/")
+    assert front.status_code == 200 and 'name="password"' in front.text
+    await pages.sign_in()
+    signed_in = await pages.client.get("/")
+    assert signed_in.status_code == 303 and signed_in.headers["location"] == "/deliveries"
+    assert 'href="/deliveries"' in signed_in.text  # a page to follow, not an empty body

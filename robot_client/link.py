@@ -15,6 +15,7 @@ import random
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import httpx
 
@@ -23,6 +24,36 @@ from server.protocol import robot_path
 
 log = logging.getLogger("hermes.robot")
 RETRY_STATUS = {408, 425, 429, 500, 502, 503, 504}
+
+
+class Link(Protocol):
+    """Where a robot client sends its reports and gets its instructions: `ServerLink` (the
+    dispatch server over HTTP), or any stand-in that plays the dispatcher (the experiments).
+
+    Every call returns at once; `pump()` runs once per control period; `take_answers()` gives
+    what was answered since, as (kind, answer, what was sent), the answers shaped as the
+    server's (`../shared/docs/protocol.md`): kind `request_trip` -> `{"instruction": "start",
+    "leg": {"to": NODE}, ...}` or `{"instruction": "none", "retry_after_s": S}`; kind `beacon`
+    -> `{"instruction": I, "node": NODE, "next": NODE | None}`.
+    """
+
+    def request_trip(self, not_before_s: float = 0.0) -> None:
+        """Asks for the next leg."""
+
+    def report_beacon(self, beacon: str, rssi_dbm: float | None) -> None:
+        """Reports a new closest beacon; its answer is the instruction there."""
+
+    def report_event(self, kind: str, node: str | None = None, detail: str = "") -> None:
+        """Reports a body event (docked, undocked, bumped, error)."""
+
+    def report_state(self, state: dict) -> None:
+        """Reports the robot's state (the heartbeat)."""
+
+    def pump(self) -> None:
+        """Sends what is due; returns at once."""
+
+    def take_answers(self) -> list[tuple[str, dict, dict]]:
+        """The answers that came since the last call."""
 
 
 @dataclass

@@ -124,13 +124,15 @@ def closest_beacon(windows: dict, now_s: float, config: PerceptionConfig,
                    current: str | None = None) -> tuple[str, float] | None:
     """The beacon with the highest mean, if that is strong enough to mean the robot is near it;
     `current` stays unless another beats it by the switching margin (noise would otherwise flip
-    two beacons heard alike)."""
+    two beacons heard alike), and only while it is itself that strong: a beacon the robot has
+    left behind does not hold off the one it has come to (a robot stopped between the two
+    would otherwise never switch)."""
     means = window_means(windows, now_s, config)
     strong = [name for name in means if means[name] >= config.beacon_closest_min_dbm]
     if not strong:
         return None
     best = max(strong, key=lambda name: means[name])
-    if current in means and means[best] < means[current] + config.beacon_switch_margin_db:
+    if current in strong and means[best] < means[current] + config.beacon_switch_margin_db:
         best = current
     return best, means[best]
 

@@ -8,7 +8,8 @@ an action (one per period) or has nothing to do, and carries the action out:
 - `request_trip`: asynchronous; the server's answer becomes `navigationInstruction(start|none)`.
 Each new closest beacon is reported to the server; its answer becomes `navigationInstruction(X)`;
 once the next node is the leg's destination, `destinationAhead` is perceived until docked.
-Nothing here waits for the network.
+Nothing here waits for the network. The link is the server's (`ServerLink`) or any other
+instruction source with the same small interface (`robot_client.link.Link`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from agent.runtime import Agent
 from agent.terms import Literal, atom
 from robot_client.body import Body
 from robot_client.config import RobotConfig
-from robot_client.link import ServerLink
+from robot_client.link import Link
 from robot_client.mind import mind_summary, standing_beliefs
 from robot_client.perception import BeliefUpdate, Perception
 
@@ -39,7 +40,7 @@ LAYERS = {  # the goal at the bottom of an intention -> the layer it belongs to
 class RobotClient:
     """Drives one body with one agent, and keeps the server informed."""
 
-    def __init__(self, name: str, agent: Agent, body: Body, link: ServerLink,
+    def __init__(self, name: str, agent: Agent, body: Body, link: Link,
                  config: RobotConfig, clock: Callable[[], float]) -> None:
         self.name, self.agent, self.body, self.link, self.config = name, agent, body, link, config
         self.clock = clock

@@ -139,9 +139,12 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 /* A right turn is explicit, but its manoeuvre is the wall's: following the right-hand wall
  * carries the robot round the corner into the right-hand tunnel. */
 +!handleIntersection(F, L, U, WA) : navigation(r_turn) <- !crossed(r_turn).
+/* A U-turn turns on the spot, over two seconds: turning 120 degrees in one second while
+ * driving asks more of the wheels than the Create 3 has (it would turn some 80 degrees and
+ * head into the branch on the left). */
 +!handleIntersection(F, L, U, WA) : navigation(u_turn) & uTurnAimAngle(UA) & crossingMargin(M)
-        & periodsToDrive(U - M, N) & periodsPerSecond(P)
-    <- !performRepeatedTurns(UA - WA, P);
+        & periodsToDrive(U - M, N) & periodsPerSecond(P) & convertToRadian((UA - WA) / 2, R)
+    <- !performRepeatedSpins(R, 2 * P);
        !performRepeatedForwards(N);
        !crossed(u_turn).
 +!handleIntersection(_, _, _, _) <- true.

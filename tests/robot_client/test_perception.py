@@ -90,6 +90,14 @@ def test_the_closest_beacon_changes_only_when_clearly_beaten():
     assert windows.closest(30.0) is None  # old samples are forgotten
 
 
+def test_a_beacon_left_behind_does_not_hold_off_the_one_reached():
+    # stopped between them: the one behind no longer near (under -72 dBm), the one ahead near,
+    # though not by the 3 dB margin: the one ahead is the closest
+    windows = BeaconWindows(CONFIG)
+    windows.add(samples("B1", [-73.0] * 6) + samples("I1", [-70.5] * 6))
+    assert windows.closest(2.0, current="B1")[0] == "I1"
+
+
 def readings(stamp_s: float) -> Readings:
     return Readings(stamp_s, None, True, False, [], False, None, Pose(0.0, 0.0, 0.0))
 

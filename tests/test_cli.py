@@ -12,16 +12,22 @@ REPO = Path(__file__).resolve().parent.parent
 # The package that owns each command of README's table
 OWNERS = {"agent": "agent", "sim": "sim", "map": "sim", "serve": "server", "migrate": "server",
           "users": "server", "keys": "server", "robots": "server", "demo": "web",
-          "view": "web"}
+          "view": "web", "experiment": "robot_client"}
 
 
 def _listed_commands() -> dict[str, str]:
-    """The commands `hermes --help` lists, with what it says each does."""
-    listed = {}
+    """The commands `hermes --help` lists, with what it says each does (argparse puts a long
+    name's help on the lines below it)."""
+    listed, name = {}, None
     for line in hermes_cli.build_parser().format_help().splitlines():
         words = line.split()
-        if line.startswith("    ") and not line.startswith("     ") and len(words) > 1:
-            listed[words[0]] = " ".join(words[1:])
+        if line.startswith("    ") and not line.startswith("     ") and words:
+            name = words[0]
+            listed[name] = " ".join(words[1:])
+        elif line.startswith("      ") and name is not None:
+            listed[name] = f"{listed[name]} {' '.join(words)}".strip()
+        else:
+            name = None
     return listed
 
 

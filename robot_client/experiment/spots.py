@@ -65,9 +65,11 @@ class Spot:
 
     @property
     def label(self) -> str:
-        """A short description for tables, as `I1 from south: l_turn`."""
-        what = f": {self.instruction}" if self.instruction else ""
-        return f"{self.node} from {self.entry}{what}"
+        """A short description for tables, as `I1 from south: l_turn` (a hallway's says how
+        far out it starts, as `Loeb from north, 118 m out`)."""
+        if self.instruction:
+            return f"{self.node} from {self.entry}: {self.instruction}"
+        return f"{self.node} from {self.entry}, {self.start_m:.0f} m out"
 
     def frame(self) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         """The node's centre, the entry side's outward unit vector, the robot's right."""

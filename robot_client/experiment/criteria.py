@@ -131,8 +131,10 @@ class CollisionJudge(Judge):
             self.done = True
             if not self.touched:
                 self.why = "never touched the obstacle (collision handling not exercised)"
-            elif heading_off > DRIVING_ON_DEG or bool(self.sim.contact[0]):
+            elif heading_off > DRIVING_ON_DEG:
                 self.why = f"past the obstacle but heading {heading_off:.0f} degrees off"
+            elif bool(self.sim.contact[0]):
+                self.why = "past the obstacle but against something"
             else:
                 self.ok = True
         elif not self.touched:

@@ -5,7 +5,8 @@ one belief update, hands the agent its percepts, runs reasoning cycles until the
 an action (one per period) or has nothing to do, and carries the action out:
 - `cmd_vel`, `disable_safety`: synchronous, their result at once;
 - `dock`, `undock`: started on the body, their result when the body says the action ended;
-- `request_trip`: asynchronous; the server's answer becomes `navigationInstruction(start|none)`.
+- `request_trip`: asynchronous; the server's answer becomes `navigationInstruction(start|none)`,
+  or `navigationInstruction(wait)` when the next leg waits for a dock another robot holds.
 Each new closest beacon is reported to the server; its answer becomes `navigationInstruction(X)`;
 once the next node is the leg's destination, `destinationAhead` is perceived until docked.
 Nothing here waits for the network.
@@ -55,6 +56,7 @@ class RobotClient:
         self.last: BeliefUpdate | None = None
         self.leg_to: str | None = None  # where the current leg goes
         self.destination_ahead = False  # the next node is the leg's destination
+        self.waiting_for: str | None = None  # the held dock the next leg waits for
         self.standing = standing_beliefs(agent)  # its configuration, left out of its mind
 
     def period(self) -> None:
@@ -140,9 +142,13 @@ class RobotClient:
             self.leg_to, self.destination_ahead = answer["leg"]["to"], False
         if instruction == "none":
             self.trip_not_before_s = self.clock() + float(answer.get("retry_after_s", 2.0))
+            self.waiting_for = (answer.get("wait") or {}).get("dock")
+            instruction = "wait" if self.waiting_for else instruction  # stays docked, asks again
         elif instruction == "start" and self.reported is not None and self._docked():
             self.link.report_beacon(self.reported, None)  # the leg's first instruction
-        if instruction in ("start", "none"):
+        if instruction == "start":
+            self.waiting_for = None
+        if instruction in ("start", "none", "wait"):
             self.pulses.append(Literal("navigationInstruction", (atom(instruction),)))
 
     def _docked(self) -> bool:

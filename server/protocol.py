@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal, get_args
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StrictBool, StrictFloat
 
 Instruction = Literal["forward", "l_turn", "r_turn", "u_turn", "dock", "none"]
-LegKind = Literal["pickup", "delivery", "return"]
+LegKind = Literal["pickup", "delivery", "return", "reposition"]
 RobotEventType = Literal["docked", "undocked", "bumped", "error"]
 
 API_PREFIX = "/api/v1"
@@ -80,11 +80,23 @@ class TripStart(BaseModel):
     leg: LegInfo
 
 
+class DockWait(BaseModel):
+    """Why a robot waits where it is: the dock its next leg goes to is held by another robot."""
+
+    dock: str = Field(description="the dock the next leg goes to, held by another robot")
+    kind: LegKind = Field(description="the kind of the leg that waits")
+    trip_id: str
+
+
 class TripNone(BaseModel):
-    """No leg to drive now; ask again after `retry_after_s` seconds."""
+    """No leg to drive now; ask again after `retry_after_s` seconds. With `wait`, the next leg
+    is ready but its dock is held: stay docked where you are and ask again."""
 
     instruction: Literal["none"] = "none"
     retry_after_s: float
+    wait: DockWait | None = Field(
+        default=None, description="present when the next leg waits for its dock to be free"
+    )
 
 
 TripAnswer = Annotated[TripStart | TripNone, Field(discriminator="instruction")]

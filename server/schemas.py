@@ -128,7 +128,7 @@ class TripRead(BaseModel):
 
     id: str
     robot_id: int
-    delivery_id: int
+    delivery_id: int | None = Field(description="None: a repositioning trip (no mail)")
     status: str
     reason: str | None
     created_at: datetime

@@ -18,7 +18,8 @@
  *
  * Percepts: facingWall(D, WA), intersection(F, L, U), corridor(O, A), dockVisible, docked,
  * bumperPressed, navigationInstruction(I), destinationAhead (the next node is the leg's end). Actions: cmd_vel/6, disable_safety, dock, undock
- * and request_trip (asynchronous: its answer is navigationInstruction(start | none)).
+ * and request_trip (asynchronous: its answer is navigationInstruction(start | none | wait), wait:
+ * the next leg's dock is held by another robot, so the robot stays docked and asks again).
  */
 
 /* ---- rules ---- */
@@ -39,6 +40,9 @@ periodsPerSecond(N) :- actionExecutionDuration(T) & N = math.ceil(1 / T).
 /* 1. state update */
 -hasTrip <- !requestTrip.
 +navigationInstruction(none) <- -requestingTrip; !requestTrip.
+/* The next leg's dock is held by another robot: stay docked here, clear of the tunnels, and
+ * ask again (the client sends the request after the server's retry delay). */
++navigationInstruction(wait) <- -requestingTrip; !requestTrip.
 +navigationInstruction(start) : docked <- -requestingTrip; +hasTrip; disable_safety; !leaveDock.
 +navigationInstruction(start) <- -requestingTrip; +hasTrip; disable_safety.
 +navigationInstruction(N) : hasTrip <- -+navigation(N).

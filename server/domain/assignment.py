@@ -7,6 +7,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 
+from server.domain.docks import PickupRule
+
 
 @dataclass(frozen=True)
 class QueuedDelivery:
@@ -35,21 +37,37 @@ def queue_order(deliveries: Iterable[QueuedDelivery]) -> list[QueuedDelivery]:
 
 
 def match(
-    deliveries: Sequence[QueuedDelivery], robots: Sequence[IdleRobot], distance: Distance
+    deliveries: Sequence[QueuedDelivery],
+    robots: Sequence[IdleRobot],
+    distance: Distance,
+    docks: PickupRule | None = None,
 ) -> list[tuple[int, int]]:
     """(delivery, robot) pairs: in queue order, each delivery to its nearest idle robot left
-    (ties by id). Robots are grouped by where they are, so each delivery costs one distance
-    per place, however many robots wait there."""
+    (ties by id) among those the dock rule lets head for its pickup (`server/domain/docks.py`).
+    Robots are grouped by where they are, so each delivery costs one distance per place,
+    however many robots wait there."""
     places: dict[str | None, deque[int]] = defaultdict(deque)
     for robot in sorted(robots, key=lambda r: r.id):
         places[robot.location].append(robot.id)
     pairs = []
     for delivery in queue_order(deliveries):
-        best = _nearest(delivery, places, distance)
+        allowed = docks.allowed(delivery.pickup_node) if docks is not None else None
+        best = _nearest(delivery, _only(places, allowed), distance)
         if best is not None:
-            places[best[1]].popleft()
+            places[best[1]].remove(best[0])
             pairs.append((delivery.id, best[0]))
+            if docks is not None:
+                docks.take(delivery.pickup_node, best[0])
     return pairs
+
+
+def _only(
+    places: dict[str | None, deque[int]], allowed: set[int] | None
+) -> dict[str | None, deque[int]]:
+    """The places with only the allowed robots in them (all of them when `allowed` is None)."""
+    if allowed is None:
+        return places
+    return {place: deque(i for i in ids if i in allowed) for place, ids in places.items()}
 
 
 def choose_delivery(
@@ -57,9 +75,11 @@ def choose_delivery(
     deliveries: Sequence[QueuedDelivery],
     robots: Sequence[IdleRobot],
     distance: Distance,
+    docks: PickupRule | None = None,
 ) -> int | None:
     """The asking robot's delivery in that matching, if it has one."""
-    return next((d for d, r in match(deliveries, robots, distance) if r == asking), None)
+    pairs = match(deliveries, robots, distance, docks)
+    return next((d for d, r in pairs if r == asking), None)
 
 
 def _nearest(

@@ -22,9 +22,12 @@ from server.services import robots, trips
 router = APIRouter(tags=["robots"], responses=ERRORS)
 
 
-@router.post("/robots/{robot_id}/request_trip", response_model=TripAnswer)
+@router.post(
+    "/robots/{robot_id}/request_trip", response_model=TripAnswer, response_model_exclude_none=True
+)
 async def request_trip(_body: TripRequest, call: RobotCallDep, settings: SettingsDep):
-    """The robot asks for its next leg: `start` with the leg, or `none` with a retry delay."""
+    """The robot asks for its next leg: `start` with the leg, or `none` with a retry delay
+    (and `wait`, naming the held dock, when the next leg waits for its dock)."""
     return await call.run(trips.request_trip, settings=settings)
 
 

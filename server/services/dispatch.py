@@ -12,6 +12,7 @@ from sqlalchemy.engine import Connection
 
 from server.domain.assignment import IdleRobot, QueuedDelivery, match
 from server.models import Delivery, DeliveryStep, Event, Leg, Robot, Trip
+from server.services import docks
 from server.services.maps import MapView
 from server.services.trip_change import Publish, TripChange
 
@@ -88,7 +89,8 @@ def dispatch_queue(
     over, and the matching is made again without it, for a few rounds at most."""
     waiting, idle, started = queued(connection, view), idle_robots(connection), 0
     for _round in range(DISPATCH_ROUNDS):
-        busy, settled = _dispatch_round(connection, view, now, publish, waiting, idle)
+        rule = docks.pickup_rule(connection, view, idle)  # the docks held now
+        busy, settled = _dispatch_round(connection, view, now, publish, waiting, idle, rule)
         started += sum(robot is not None for robot in settled.values())
         waiting = [d for d in waiting if d.id not in settled]
         idle = [r for r in idle if r.id not in busy and r.id not in settled.values()]
@@ -98,13 +100,13 @@ def dispatch_queue(
 
 
 def _dispatch_round(
-    connection: Connection, view: MapView, now: datetime, publish: Publish, waiting, idle
+    connection: Connection, view: MapView, now: datetime, publish: Publish, waiting, idle, rule
 ) -> tuple[set[int], dict[int, int | None]]:
     """One matching: the robots found busy, and each delivery settled (its robot, or None if
     another transaction claimed it first)."""
     busy: set[int] = set()
     settled: dict[int, int | None] = {}
-    for delivery_id, robot_id in match(waiting, idle, view.topology.distance):
+    for delivery_id, robot_id in match(waiting, idle, view.topology.distance, rule):
         robot = lock_idle(connection, robot_id)
         if robot is None:
             busy.add(robot_id)

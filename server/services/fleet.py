@@ -59,7 +59,7 @@ def _take_offline(session: Session, robot: Robot, now: datetime, timeout_s: floa
     if trip is not None:
         reason = f"robot {robot.name} went offline (no heartbeat for {timeout_s:g} s)"
         trips.abort(session=session, trip=trip, now=now, reason=reason)
-        delivery = session.get(Delivery, trip.delivery_id)
+        delivery = session.get(Delivery, trip.delivery_id) if trip.delivery_id else None
         if delivery is not None and delivery.status not in ("delivered", "cancelled", "failed"):
             trips.requeue(session=session, delivery=delivery, now=now, reason=reason)
     publish_robot(session, robot)

@@ -84,7 +84,7 @@ def load_robots(session: Session, ids: list[int]) -> dict[int, Robot]:
             .unique()
             .all()
         )
-        delivery_ids = {trip.delivery_id for trip in trips}
+        delivery_ids = {trip.delivery_id for trip in trips if trip.delivery_id is not None}
         deliveries = session.scalars(select(Delivery).where(Delivery.id.in_(delivery_ids))).all()
         session.info[LOADED] = (trips, deliveries)
     return found

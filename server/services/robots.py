@@ -198,5 +198,6 @@ def list_all(*, session: Session) -> list[Robot]:
 def _fail(session: Session, trip, reason: str, now: datetime) -> None:
     """A leg that can no longer be driven: the trip is aborted and the delivery fails."""
     trips.abort(session=session, trip=trip, now=now, reason=reason)
-    delivery = session.get(Delivery, trip.delivery_id)
-    set_delivery_status(session, delivery, "failed", now=now, reason=reason)
+    if trip.delivery_id is not None:  # a repositioning trip carries none
+        delivery = session.get(Delivery, trip.delivery_id)
+        set_delivery_status(session, delivery, "failed", now=now, reason=reason)

@@ -25,6 +25,7 @@ from server.schemas import delivery_read, robot_row_message, trip_read
 from server.services.maps import MapView
 from server.services.status import status_change
 from server.settings import Settings
+from server.store import docks
 
 Publish = Callable[[str, dict[str, Any]], None]  # a stream message queued for after commit
 
@@ -62,7 +63,7 @@ class TripChange:
         ).mappings()
         trip.legs = [SimpleNamespace(**leg) for leg in legs]
         robot = _row(connection, _ROBOTS, trip.robot_id)
-        delivery = _row(connection, _DELIVERIES, trip.delivery_id)
+        delivery = _row(connection, _DELIVERIES, trip.delivery_id) if trip.delivery_id else None
         return cls(connection, robot, delivery, trip, now=now, publish=publish)
 
     @classmethod
@@ -93,7 +94,11 @@ class TripChange:
         return current_leg(self.trip)
 
     def start_leg(self, leg: Any, view: MapView) -> None:
-        """Starts a leg from where the robot is; a robot already at its dock arrives at once."""
+        """Starts a leg from where the robot is; a robot already at its dock arrives at once.
+        A leg to a dock another robot holds waits, pending (`server/services/docks.py`)."""
+        if docks.held_by_others(self.connection, leg.to_node, self.robot["id"]):
+            self.log("leg_waiting", {"kind": leg.kind, "to": leg.to_node, "reason": "dock held"})
+            return self.publish_trip()
         leg.status, leg.started_at = "active", self.now
         here = self.robot["last_beacon"]
         if here is not None:
@@ -122,8 +127,9 @@ class TripChange:
             self.delivery_status("awaiting_receipt")
         else:
             leg.status, leg.done_at = "done", self.now
-            self.finish("done")
-            return
+            if not any(later.status == "pending" for later in self.trip.legs):
+                self.finish("done")
+                return
         self.publish_trip()
 
     def loaded(self, view: MapView, source: str) -> None:
@@ -140,7 +146,7 @@ class TripChange:
         self.delivery_status("delivered", source=source)
         home = self.robot["home"]
         if settings.return_to_dock and home and home != leg.to_node:
-            self.trip.legs.append(_leg(self.trip.id, 2, "return", home))
+            self.trip.legs.append(_leg(self.trip.id, len(self.trip.legs), "return", home))
             self.start_leg(self.trip.legs[-1], view)
         else:
             self.finish("done")
@@ -189,7 +195,7 @@ class TripChange:
         """A log entry (about the robot, the delivery and the trip, unless `ids` say)."""
         entry = {
             "robot_id": self.robot["id"],
-            "delivery_id": self.delivery["id"],
+            "delivery_id": self.delivery["id"] if self.delivery else None,
             "trip_id": self.trip.id,
             **ids,
         }
@@ -212,7 +218,9 @@ class TripChange:
             run(_UPDATE_LEG, [_params(vars(leg), ("id", *_LEG_FIELDS)) for leg in old])
         run(_set(_TRIPS, self.trip.id, {k: getattr(self.trip, k) for k in _TRIP_FIELDS}))
         run(_set(_ROBOTS, self.robot["id"], {k: self.robot[k] for k in _ROBOT_FIELDS}))
-        run(_set(_DELIVERIES, self.delivery["id"], {k: self.delivery[k] for k in _DELIVERY_FIELDS}))
+        if self.delivery is not None:  # a repositioning trip carries none
+            delivery = self.delivery
+            run(_set(_DELIVERIES, delivery["id"], {k: delivery[k] for k in _DELIVERY_FIELDS}))
         if self.new_steps:
             run(insert(_STEPS), self.new_steps)
         if self.entries:

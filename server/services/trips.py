@@ -13,7 +13,7 @@ from server.domain.robot import TripStep
 from server.domain.trip import current_leg, dwell_over, is_under_way
 from server.models import Delivery, Leg, Robot, Trip
 from server.protocol import LegInfo, TripNone, TripStart
-from server.services import dispatch, events
+from server.services import dispatch, docks, events
 from server.services.maps import MapView
 from server.services.status import set_delivery_status
 from server.services.trip_change import TripChange
@@ -40,9 +40,14 @@ def _next_leg(
             arrive(session=session, trip=trip, now=now)
         apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
         leg = current_leg(trip)
+        if trip.status == "active" and leg is None:  # its next leg waits for its dock
+            return docks.go_on(
+                session=session, robot=robot, trip=trip, view=view, now=now, settings=settings
+            )
         if trip.status == "active":
             return _start_answer(trip, leg) if is_under_way(leg) else waiting
     trip = assign(session=session, robot=robot, view=view, now=now)
+    trip = trip or docks.make_way(session=session, robot=robot, view=view, now=now)
     leg = current_leg(trip) if trip else None
     return _start_answer(trip, leg) if is_under_way(leg) else waiting
 
@@ -77,7 +82,8 @@ def _matching(session: Session, view: MapView) -> tuple[set[int] | None, dict[in
     if not candidates:
         return None, {}
     idle = dispatch.idle_robots(connection)
-    pairs = match(candidates, idle, view.topology.distance)
+    rule = docks.pickup_rule(connection, view, idle)
+    pairs = match(candidates, idle, view.topology.distance, rule)
     return {r.id for r in idle}, {robot_id: delivery_id for delivery_id, robot_id in pairs}
 
 
@@ -153,7 +159,8 @@ def _change(
     change = TripChange.load(session.connection(), trip.id, now=now, publish=publish)
     transition(change)
     change.store()
-    rows = [(Robot, change.robot["id"]), (Trip, trip.id), (Delivery, change.delivery["id"])]
+    rows = [(Robot, change.robot["id"]), (Trip, trip.id)]
+    rows += [(Delivery, change.delivery["id"])] if change.delivery is not None else []
     rows += [(Leg, leg.id) for leg in change.trip.legs if getattr(leg, "id", None) is not None]
     for cls, row_id in rows:
         held = session.identity_map.get(session.identity_key(cls, row_id))

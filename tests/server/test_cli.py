@@ -64,7 +64,7 @@ def test_migrate_and_import_a_map(tmp_path, capsys):
     db = str(tmp_path / "m.db")
     maze = REPO / "sim" / "maps" / "test-maze.json"
     code, out, _ = run(capsys, "migrate", "--db", db, "--map", str(maze))
-    assert code == 0 and "revision 0004" in out and "imported map 'test-maze'" in out
+    assert code == 0 and "revision 0005" in out and "imported map 'test-maze'" in out
     code, out, _ = run(capsys, "robots", "create", "r1", "--home", "B1", "--db", db, "--json")
     assert code == 0 and json.loads(out)["name"] == "r1"
 

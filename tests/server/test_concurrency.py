@@ -35,10 +35,15 @@ async def test_concurrent_requests_never_share_a_delivery(hermes):
         trips = session.scalars(select(Trip).where(Trip.status == "active")).all()
         deliveries = session.scalars(select(Delivery)).all()
         busy = session.scalars(select(Robot).where(Robot.trip_id.is_not(None))).all()
-    assert len(trips) == 6  # every delivery found a robot
+        legs = [t.legs[0] for t in trips]
+    # one robot at a time heads for each pickup dock (B1, B2): the other four wait queued
+    assert len(trips) == 2
     assert Counter(t.delivery_id for t in trips).most_common(1)[0][1] == 1
     assert Counter(t.robot_id for t in trips).most_common(1)[0][1] == 1
-    assert {d.status for d in deliveries} == {"assigned"}
+    assert Counter(d.status for d in deliveries) == {"assigned": 2, "queued": 4}
+    assert sorted(leg.to_node for leg in legs) == ["B1", "B2"] and {leg.kind for leg in legs} == {
+        "pickup"
+    }
     assert {(r.id, r.trip_id) for r in busy} == {(t.robot_id, t.id) for t in trips}
     assert {(r, int(t)) for r, t in trip_of.items()} == {(t.robot_id, t.id) for t in trips}
 
@@ -115,8 +120,9 @@ async def test_a_burst_of_robot_calls_does_not_starve_staff_calls(hermes):
 )
 async def test_a_submission_passes_over_a_robot_whose_row_is_busy(hermes):
     # PostgreSQL only: on SQLite a transaction holding a row holds the whole database.
-    near, far = hermes.add_robot("near", home="B2"), hermes.add_robot("far", home="B5")
-    await hermes.heartbeat(near, docked=True, last_beacon="B2")
+    # to B2: 20 m from B1, 30 m from B5 (a robot at B2 itself would hold it: the only taker)
+    near, far = hermes.add_robot("near", home="B1"), hermes.add_robot("far", home="B5")
+    await hermes.heartbeat(near, docked=True, last_beacon="B1")
     await hermes.heartbeat(far, docked=True, last_beacon="B5")
     holding, release = threading.Event(), threading.Event()
 

@@ -28,7 +28,7 @@ def test_sqlite_upgrade_from_empty_matches_the_models(tmp_path):
     url = f"sqlite:///{tmp_path / 'empty.db'}"
     assert current_revision(url) is None
     upgrade(url)
-    assert current_revision(url) == "0004"
+    assert current_revision(url) == "0005"
     assert _differences(url) == []
     tables = set(inspect(create_engine(url)).get_table_names())
     assert {"robots", "deliveries", "trips", "legs", "events", "tunnel_maps"} <= tables
@@ -40,7 +40,7 @@ def test_postgres_upgrade_from_empty_matches_the_models():
     pg_admin(f'CREATE DATABASE "{name}"')
     try:
         upgrade(pg_url(name))
-        assert current_revision(pg_url(name)) == "0004"
+        assert current_revision(pg_url(name)) == "0005"
         assert _differences(pg_url(name)) == []
     finally:
         pg_admin(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')

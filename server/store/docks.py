@@ -1,0 +1,88 @@
+"""The queries of the dock rule: where the online robots are and which docks their legs need."""
+
+from __future__ import annotations
+
+from datetime import datetime
+
+from sqlalchemy import insert, select
+from sqlalchemy.engine import Connection
+
+from server.domain.docks import Place, free_for
+from server.domain.trip import UNDER_WAY
+from server.models import Leg, Robot, Trip
+
+_ROBOTS, _LEGS, _TRIPS = Robot.__table__, Leg.__table__, Trip.__table__
+CURRENT = (*UNDER_WAY, "arrived")  # a leg that ends at its dock holds it until it is done
+
+
+def places(connection: Connection) -> list[Place]:
+    """Every online robot: its last beacon, where its current leg ends, and the dock of the
+    next leg it waits to start (a trip with no leg under way or arrived)."""
+    robots = connection.execute(
+        select(_ROBOTS.c.id, _ROBOTS.c.last_beacon, _ROBOTS.c.trip_id).where(
+            _ROBOTS.c.online.is_(True)
+        )
+    ).all()
+    legs = connection.execute(
+        select(_ROBOTS.c.id, _LEGS.c.seq, _LEGS.c.status, _LEGS.c.to_node)
+        .join(_LEGS, _LEGS.c.trip_id == _ROBOTS.c.trip_id)
+        .where(_ROBOTS.c.online.is_(True), _LEGS.c.status.in_((*CURRENT, "pending")))
+        .order_by(_ROBOTS.c.id, _LEGS.c.seq)
+    ).all()
+    current: dict[int, str] = {}
+    pending: dict[int, str] = {}
+    for robot_id, _seq, status, to_node in legs:
+        if status in CURRENT:
+            current.setdefault(robot_id, to_node)
+        else:
+            pending.setdefault(robot_id, to_node)
+    return [
+        Place(
+            robot=robot_id,
+            at=at,
+            heading=current.get(robot_id),
+            waiting_for=None if robot_id in current else pending.get(robot_id),
+            idle=trip_id is None,
+        )
+        for robot_id, at, trip_id in robots
+    ]
+
+
+def holders_of(connection: Connection, dock: str) -> set[int]:
+    """The online robots holding `dock`: at it, or on a current leg that ends there."""
+    at = select(_ROBOTS.c.id).where(_ROBOTS.c.online.is_(True), _ROBOTS.c.last_beacon == dock)
+    bound = (
+        select(_ROBOTS.c.id)
+        .join(_LEGS, _LEGS.c.trip_id == _ROBOTS.c.trip_id)
+        .where(_ROBOTS.c.online.is_(True), _LEGS.c.to_node == dock, _LEGS.c.status.in_(CURRENT))
+    )
+    found = connection.execute(at.union(bound)).scalars()
+    return set(found)
+
+
+def pending_to(connection: Connection, dock: str, robot_id: int) -> bool:
+    """Whether another online robot's trip has a leg to `dock` not started yet (one small
+    query: an idle robot asks it before the dock rule looks at the whole fleet)."""
+    found = connection.execute(
+        select(_LEGS.c.id)
+        .join(_ROBOTS, _ROBOTS.c.trip_id == _LEGS.c.trip_id)
+        .where(
+            _ROBOTS.c.online.is_(True),
+            _ROBOTS.c.id != robot_id,
+            _LEGS.c.to_node == dock,
+            _LEGS.c.status == "pending",
+        )
+        .limit(1)
+    ).first()
+    return found is not None
+
+
+def held_by_others(connection: Connection, dock: str, robot_id: int) -> bool:
+    """Whether a robot other than `robot_id` holds `dock` (a leg towards it must wait)."""
+    return not free_for(dock, robot_id, {dock: holders_of(connection, dock)})
+
+
+def insert_trip(connection: Connection, robot_id: int, now: datetime) -> int:
+    """A new active trip of the robot that carries no delivery (repositioning); its id."""
+    values = {"robot_id": robot_id, "delivery_id": None, "status": "active", "created_at": now}
+    return connection.execute(insert(_TRIPS).values(**values).returning(_TRIPS.c.id)).scalar_one()

@@ -133,3 +133,12 @@ async def test_with_every_other_dock_held_a_ring_waits(hermes):
     await _loaded(hermes, d2)
     assert (await hermes.request_trip(r1))["wait"]["dock"] == "B4"  # no dock left to go to
     assert (await hermes.request_trip(r2))["wait"]["dock"] == "B2"
+
+
+async def test_openapi_documents_the_wait_and_the_repositioning_leg(hermes):
+    spec = (await hermes.client.get("/openapi.json")).json()
+    schemas = spec["components"]["schemas"]
+    assert set(schemas["DockWait"]["required"]) == {"dock", "kind", "trip_id"}
+    assert "wait" in schemas["TripNone"]["properties"]
+    assert "wait" not in schemas["TripNone"].get("required", [])  # the old answer stands
+    assert "reposition" in schemas["LegInfo"]["properties"]["kind"]["enum"]

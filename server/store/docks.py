@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import insert, select
+from sqlalchemy import insert, select, text
 from sqlalchemy.engine import Connection
 
 from server.domain.docks import Place, free_for
@@ -13,6 +13,7 @@ from server.models import Leg, Robot, Trip
 
 _ROBOTS, _LEGS, _TRIPS = Robot.__table__, Leg.__table__, Trip.__table__
 CURRENT = (*UNDER_WAY, "arrived")  # a leg that ends at its dock holds it until it is done
+LEG_START_LOCK = 0x48455244  # PostgreSQL's advisory lock around every leg start ("HERD")
 
 
 def places(connection: Connection) -> list[Place]:
@@ -78,7 +79,14 @@ def pending_to(connection: Connection, dock: str, robot_id: int) -> bool:
 
 
 def held_by_others(connection: Connection, dock: str, robot_id: int) -> bool:
-    """Whether a robot other than `robot_id` holds `dock` (a leg towards it must wait)."""
+    """Whether a robot other than `robot_id` holds `dock` (a leg towards it must wait).
+
+    Every leg starts after this check. On PostgreSQL it first takes a transaction-wide advisory
+    lock, so that two transactions (a robots' batch, the sweep, a staff call) never both find a
+    dock free and start legs towards it; each sees the legs the one before it committed. SQLite
+    has one writer at a time already."""
+    if connection.dialect.name == "postgresql":
+        connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": LEG_START_LOCK})
     return not free_for(dock, robot_id, {dock: holders_of(connection, dock)})
 
 

@@ -7,9 +7,11 @@ every tunnel 10 m, so from B4 the docks B1, B2, B3 are 30 m away and B5 20 m."""
 
 from __future__ import annotations
 
+import asyncio
+
 from sqlalchemy import select
 
-from server.models import Event
+from server.models import Event, Leg
 
 
 async def _docked_at(hermes, name: str, dock: str):
@@ -142,3 +144,17 @@ async def test_openapi_documents_the_wait_and_the_repositioning_leg(hermes):
     assert "wait" in schemas["TripNone"]["properties"]
     assert "wait" not in schemas["TripNone"].get("required", [])  # the old answer stands
     assert "reposition" in schemas["LegInfo"]["properties"]["kind"]["enum"]
+
+
+async def test_two_loadings_at_once_start_one_leg_towards_the_shared_dock(hermes):
+    r1, r2 = await _docked_at(hermes, "r1", "B2"), await _docked_at(hermes, "r2", "B5")
+    d1 = await hermes.submit(pickup="Building 2", destination="Building 4")
+    d2 = await hermes.submit(pickup="Building 5", destination="Building 4")
+    await asyncio.gather(_loaded(hermes, d1), _loaded(hermes, d2))  # two transactions at once
+    answers = [await hermes.request_trip(r) for r in (r1, r2)]
+    assert sorted(a["instruction"] for a in answers) == ["none", "start"]
+    with hermes.db() as session:
+        bound = session.scalars(
+            select(Leg).where(Leg.to_node == "B4", Leg.status.in_(("active", "docking")))
+        ).all()
+    assert len(bound) == 1

@@ -7,8 +7,7 @@ import json
 from sim.tunnel_map import shipped_map_path
 
 # Ten parcels both ways between Steacie and UC (76 m apart), so robots meet in that tunnel;
-# the robots live at docks no parcel uses and go home after each delivery (a dock holds one
-# robot, and the server does not yet keep a second one out: see the README).
+# the robots live at docks no parcel uses and go home after each delivery.
 UC = "UC (Nideyinan)"
 PARCELS = [("Steacie", UC), (UC, "Steacie")] * 5
 HOMES = ["Richcraft", "CanalDock", "AzrieliToryDock"]

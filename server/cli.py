@@ -115,7 +115,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     """Migrates, imports the map if needed, and runs uvicorn."""
     import uvicorn
 
-    from server.app import create_app
+    from server.app import create_app, request_limits
+    from server.runtime.http_protocol import uvicorn_options
 
     url = database_url(args.db)
     if (code := _ensure_map(url, args.map)) != 0:
@@ -128,8 +129,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         host=args.host,
         port=args.port,
         log_level="info",
-        h11_max_incomplete_event_size=settings.max_header_bytes,  # request line and headers
-        timeout_keep_alive=5,  # an idle keep-alive connection is closed after 5 s
+        **uvicorn_options(request_limits(settings)),  # the request's head bounded while read
     )
     return 0
 

@@ -11,8 +11,9 @@ from fastapi.openapi.utils import get_openapi
 ERROR_REF = {"$ref": "#/components/schemas/ErrorBody"}
 # what any operation may answer, before or beside its route (limits, overload, the unexpected)
 EVERY_CALL = {
+    "400": "not valid HTTP/1.1 (answered before the app; the connection is closed)",
     "401": "no credentials, or credentials nobody issued (`WWW-Authenticate: Bearer`)",
-    "408": "the body did not arrive within the read timeout",
+    "408": "the request's head or its body did not arrive within the read timeout",
     "413": "the body is larger than the limit",
     "414": "the URL is longer than the limit",
     "422": "a value, field or body the contract does not allow (the field is named)",

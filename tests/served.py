@@ -3,6 +3,7 @@ test learns it from the line uvicorn prints once it listens, so no port is guess
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -18,11 +19,12 @@ START_TIMEOUT_S = 60.0
 class Served:
     """One `hermes serve` process and everything it printed."""
 
-    def __init__(self, args: list[str], cwd: Path) -> None:
+    def __init__(self, args: list[str], cwd: Path, env: dict[str, str] | None = None) -> None:
         command = [sys.executable, "-m", "hermes_cli", "serve", "--port", "0", *args]
         self.proc = subprocess.Popen(
-            command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-        )
+            command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            env={**os.environ, **(env or {})},
+        )  # fmt: skip
         self.lines: list[str] = []
         self.url: str | None = None
         self.listening = threading.Event()
@@ -58,9 +60,10 @@ class Served:
 
 
 @contextmanager
-def serve(*args: str, cwd: Path) -> Iterator[Served]:
-    """Runs `hermes serve --port 0 ARGS...` until the block ends."""
-    served = Served(list(args), cwd)
+def serve(*args: str, cwd: Path, env: dict[str, str] | None = None) -> Iterator[Served]:
+    """Runs `hermes serve --port 0 ARGS...` (with `env` added to the environment) until the
+    block ends."""
+    served = Served(list(args), cwd, env)
     try:
         served.wait_listening()
         yield served

@@ -55,11 +55,10 @@ def check_head(scope: dict, limits: Limits) -> None:
     needs credentials and carries none (before a byte of its body is read)."""
     url = len(scope.get("raw_path") or b"") + len(scope.get("query_string") or b"")
     if url > limits.url_bytes:
-        raise Refused(414, "uri_too_long", f"the URL is longer than {limits.url_bytes} bytes")
+        raise url_too_long(limits)
     headers = scope["headers"]
-    if sum(len(name) + len(value) for name, value in headers) > limits.header_bytes:
-        raise Refused(431, "headers_too_large",
-                      f"the headers are longer than {limits.header_bytes} bytes")  # fmt: skip
+    if header_block_bytes(headers) > limits.header_bytes:
+        raise headers_too_large(limits)
     length = _header(headers, b"content-length")
     if length is not None and (not length.isdigit() or int(length) > limits.body_bytes):
         raise _too_large(limits)
@@ -75,7 +74,7 @@ async def read_body(receive: Any, limits: Limits) -> bytes:
         try:
             message = await asyncio.wait_for(receive(), limits.read_timeout_s)
         except TimeoutError:
-            raise Refused(408, "request_timeout", "the body did not arrive in time") from None
+            raise too_slow("body") from None
         if message["type"] != "http.request":
             raise Refused(400, "disconnected", "the client went away")
         chunk, more = message.get("body", b""), message.get("more_body", False)
@@ -84,6 +83,24 @@ async def read_body(receive: Any, limits: Limits) -> bytes:
             raise _too_large(limits)
         chunks.append(chunk)
     return b"".join(chunks)
+
+
+def header_block_bytes(headers: list) -> int:
+    """The size of the header block as sent: each `name: value` line and the blank line."""
+    return sum(len(name) + len(value) + 4 for name, value in headers) + 2
+
+
+def url_too_long(limits: Limits) -> Refused:
+    return Refused(414, "uri_too_long", f"the URL is longer than {limits.url_bytes} bytes")
+
+
+def headers_too_large(limits: Limits) -> Refused:
+    message = f"the headers are longer than {limits.header_bytes} bytes"
+    return Refused(431, "headers_too_large", message)
+
+
+def too_slow(what: str) -> Refused:
+    return Refused(408, "request_timeout", f"the {what} did not arrive in time")
 
 
 def _too_large(limits: Limits) -> Refused:

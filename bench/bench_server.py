@@ -48,12 +48,13 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def server_process(url: str):
+def server_process(url: str, http: str):
     """The server under uvicorn in a subprocess, ready to answer: yields (port, pid)."""
     import httpx
 
     port = free_port()
     cmd = [sys.executable, __file__, "--role", "server", "--db", url, "--port", str(port)]
+    cmd += ["--http", http]
     proc = subprocess.Popen(cmd, cwd=REPO)
     try:
         deadline = time.monotonic() + 60
@@ -96,7 +97,7 @@ def run_level(backend: str, robots: int, args, saturate: bool) -> tuple[dict, di
     with database(backend) as url, tempfile.NamedTemporaryFile("w", suffix=".json") as setup_file:
         json.dump(populate(url, robots), setup_file)
         setup_file.flush()
-        with server_process(url) as (port, pid):
+        with server_process(url, args.http) as (port, pid):
             probe = StallProbe(start_after_s=args.warmup)
             fleet = load_process(port, pid, setup_file.name, "fleet", args)
             fleet["samples"]["(machine stall)"] = probe.stop()
@@ -138,6 +139,9 @@ def parse_args() -> argparse.Namespace:
     add("--pool", nargs="+", metavar="FILE",
         help="print the report of saved runs pooled (from --save), measuring nothing")  # fmt: skip
     add("--seed", type=int, default=7)
+    add("--http", choices=["httptools", "h11", "uvicorn"], default="httptools",
+        help="the HTTP protocol: httptools or h11 with the head bounded (as `hermes serve` "
+        "runs them; default httptools), or uvicorn's own, unbounded, to compare")  # fmt: skip
     for hidden in ("--db", "--setup", "--phase"):
         add(hidden, help=argparse.SUPPRESS)
     for hidden in ("--port", "--server-pid"):
@@ -149,7 +153,7 @@ def parse_args() -> argparse.Namespace:
 def main() -> None:
     args = parse_args()
     if args.role == "server":
-        return serve(args.db, args.port)
+        return serve(args.db, args.port, args.http)
     if args.role == "load":
         return load_main(args)
     if args.pool:

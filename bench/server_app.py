@@ -36,16 +36,18 @@ class AppTiming:
         await self.app(scope, receive, timed_send)
 
 
-def serve(url: str, port: int) -> None:
-    """Runs the real app (plus a bare endpoint for comparison) under uvicorn."""
+def serve(url: str, port: int, http: str = "httptools") -> None:
+    """Runs the real app (plus a bare endpoint for comparison) under uvicorn, with the protocol
+    `hermes serve` runs (`httptools` or `h11`, the head bounded) or uvicorn's own (`uvicorn`)."""
     import faulthandler
     import signal
 
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1 <pid>`: stacks
     import uvicorn
 
-    from server.app import create_app
+    from server.app import create_app, request_limits
     from server.protocol import Ok, StateReport
+    from server.runtime.http_protocol import uvicorn_options
     from server.settings import Settings
 
     settings = Settings(
@@ -63,7 +65,9 @@ def serve(url: str, port: int) -> None:
         return Ok()
 
     app.add_middleware(AppTiming)
-    uvicorn.run(app, host="127.0.0.1", port=port, log_level="warning", access_log=False)
+    limits = request_limits(settings)
+    options = {"http": "auto"} if http == "uvicorn" else uvicorn_options(limits, http)
+    uvicorn.run(app, host="127.0.0.1", port=port, log_level="warning", access_log=False, **options)
 
 
 @contextlib.contextmanager

@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import os
 import random
+import sys
 import time
 from datetime import datetime
 from pathlib import Path
@@ -176,4 +178,6 @@ def load_main(args: argparse.Namespace) -> None:
     except ImportError:
         run = asyncio.run
     phase = run_fleet if args.phase == "fleet" else run_saturation
-    print(json.dumps(run(phase(args.port, setup, args))))
+    figures = json.dumps(run(phase(args.port, setup, args)))
+    os.set_blocking(sys.stdout.fileno(), True)  # the loop may leave it non-blocking: a long
+    print(figures)  # line to a full pipe was cut at 64 KiB

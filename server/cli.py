@@ -129,7 +129,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         host=args.host,
         port=args.port,
         log_level="info",
-        **uvicorn_options(request_limits(settings)),  # the request's head bounded while read
+        **uvicorn_options(request_limits(settings), settings.http_parser),  # heads bounded
     )
     return 0
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Literal
 
 from pydantic import Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
@@ -30,7 +31,8 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(64 * 1024, ge=1024)  # a larger body is refused while read (413)
     max_header_bytes: int = Field(16 * 1024, ge=1024)  # all headers together, else 431
     max_url_bytes: int = Field(8 * 1024, ge=256)  # path and query, else 414
-    read_timeout_s: float = Field(10.0, gt=0)  # a body stalled this long is refused (408)
+    read_timeout_s: float = Field(10.0, gt=0)  # a head or body stalled this long: 408
+    http_parser: Literal["httptools", "h11"] = "httptools"  # what `hermes serve` parses with
     # share the live stream with the other server processes on this PostgreSQL database
     stream_fanout: bool = False
 

@@ -12,6 +12,7 @@ from typing import Any
 
 import h11
 from uvicorn.protocols.http.h11_impl import H11Protocol
+from uvicorn.protocols.http.httptools_impl import HttpToolsProtocol
 
 from server.errors import error_response
 from server.runtime.limits import Limits, Refused, headers_too_large, too_slow, url_too_long
@@ -48,40 +49,44 @@ class HeadMeter:
         self.size += len(part)
 
 
-class BoundedH11Protocol(H11Protocol):
-    """H11Protocol with the head bounded in size and in time."""
+class HeadBounds:
+    """What either uvicorn protocol (h11, httptools) gains: the head bounded in size and time.
+    Mixed in before the protocol class; `_reading_head` says whether a request's head is due."""
 
-    def __init__(self, *args: Any, limits: Limits, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
+    def _bound(self, limits: Limits) -> None:
         self.limits, self.head = limits, HeadMeter(limits)
         self.head_timer: Any = None
         self.refused = False
 
-    def connection_made(self, transport: Any) -> None:  # type: ignore[override]
+    def _reading_head(self) -> bool:
+        raise NotImplementedError
+
+    def connection_made(self, transport: Any) -> None:
         super().connection_made(transport)
         self._start_head_clock()  # a connection that never sends a request is not kept
 
     def data_received(self, data: bytes) -> None:
         if self.refused:
             return  # lingering after a refusal: dropped, never buffered
-        self._unset_keepalive_if_required()
-        while data and self.conn.their_state is h11.IDLE:
+        while data and self._reading_head():
             room = self.head.room()
             if room <= 0:
                 return self._refuse(self.head.refusal())
             self._start_head_clock()
             part, data = data[:room], data[room:]
             self.head.count(part)
-            self.conn.receive_data(part)
-            self.handle_events()
+            super().data_received(part)
             if self.refused or self.transport.is_closing():
                 return
-        if self.conn.their_state is not h11.IDLE:  # the head is complete: the app's turn
-            self.head.reset()
-            self._stop_head_clock()
+            if not self._reading_head():
+                self._head_done()
         if data:
-            self.conn.receive_data(data)
-            self.handle_events()
+            super().data_received(data)
+
+    def _head_done(self) -> None:
+        """The head is complete: the app's turn, and the next head counts afresh."""
+        self.head.reset()
+        self._stop_head_clock()
 
     def send_400_response(self, msg: str) -> None:
         """What the parser refuses is a 400 in the contract's body, like the other refusals."""
@@ -103,7 +108,7 @@ class BoundedH11Protocol(H11Protocol):
     def _head_late(self) -> None:
         """The read timeout passed with the head incomplete: a 408, or silence if none began."""
         self.head_timer = None
-        if self.transport.is_closing() or self.conn.their_state is not h11.IDLE:
+        if self.transport.is_closing() or not self._reading_head():
             return
         if self.head.size == 0:
             self.transport.close()
@@ -132,6 +137,39 @@ class BoundedH11Protocol(H11Protocol):
         return b"\r\n".join([*lines, b"", body])
 
 
+class BoundedH11Protocol(HeadBounds, H11Protocol):
+    """uvicorn's h11 protocol, bounded: a head is due while h11 awaits a request."""
+
+    def __init__(self, *args: Any, limits: Limits, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._bound(limits)
+
+    def _reading_head(self) -> bool:
+        return self.conn.their_state is h11.IDLE
+
+
+class BoundedHttpToolsProtocol(HeadBounds, HttpToolsProtocol):
+    """uvicorn's httptools protocol, bounded: a head is due from a message's end (or the
+    connection's start) to its next headers' end."""
+
+    def __init__(self, *args: Any, limits: Limits, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._bound(limits)
+        self.head_open = True
+
+    def _reading_head(self) -> bool:
+        return self.head_open
+
+    def on_headers_complete(self) -> None:
+        self.head_open = False
+        self._head_done()
+        super().on_headers_complete()
+
+    def on_message_complete(self) -> None:
+        self.head_open = True
+        super().on_message_complete()
+
+
 def _headers(body: bytes) -> list[tuple[bytes, bytes]]:
     return [
         (b"content-type", b"application/json"),
@@ -140,11 +178,13 @@ def _headers(body: bytes) -> list[tuple[bytes, bytes]]:
     ]
 
 
-def uvicorn_options(limits: Limits) -> dict[str, Any]:
-    """What `uvicorn.run` is given so every request is read within `limits`."""
+def uvicorn_options(limits: Limits, parser: str = "httptools") -> dict[str, Any]:
+    """What `uvicorn.run` is given so every request is read within `limits`, parsed by
+    httptools (the faster) or h11."""
     head_bytes = limits.url_bytes + LINE_SLACK + limits.header_bytes
+    protocol = BoundedHttpToolsProtocol if parser == "httptools" else BoundedH11Protocol
     return {
-        "http": functools.partial(BoundedH11Protocol, limits=limits),
+        "http": functools.partial(protocol, limits=limits),
         "h11_max_incomplete_event_size": head_bytes,  # the parser's own bound, never reached
         "timeout_keep_alive": 5,  # an idle keep-alive connection is closed after 5 s
     }

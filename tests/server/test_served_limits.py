@@ -22,13 +22,14 @@ HEAD_ROOM = 5 * 1024 * 1024  # what the hostile clients send: far beyond any lim
 DEADLINE_S = 30.0
 
 
-@pytest.fixture(scope="module")
-def served(tmp_path_factory):
-    """One `hermes serve` on a fresh SQLite file with one robot; yields (host, port, robot)."""
+@pytest.fixture(scope="module", params=["httptools", "h11"])
+def served(request, tmp_path_factory):
+    """One `hermes serve` on a fresh SQLite file with one robot, parsing with each parser it
+    offers; yields (host, port, robot)."""
     tmp = tmp_path_factory.mktemp("served")
     db = str(tmp / "s.db")
     robot = _robot(db)
-    env = {"HERMES_READ_TIMEOUT_S": str(READ_TIMEOUT_S)}
+    env = {"HERMES_READ_TIMEOUT_S": str(READ_TIMEOUT_S), "HERMES_HTTP_PARSER": request.param}
     with serve("--db", db, cwd=tmp, env=env) as server:
         host, port = server.url.rsplit("/", 1)[1].split(":")
         yield host, int(port), robot

@@ -120,6 +120,11 @@ class HeadBounds:
         the time to read the answer (closing at once could reset the connection under it)."""
         self.refused = True
         self._stop_head_clock()
+        if self.cycle is not None and not self.cycle.response_complete:
+            # a pipelined head out of bounds while a response is written: no answer may go
+            # between that response's bytes, so the connection is only closed
+            self.transport.close()
+            return
         self.logger.info(
             "%s refused before the app: %d %s", self.client, refused.status, refused.code
         )

@@ -90,6 +90,12 @@ def test_a_long_url_is_a_414_in_the_error_body_and_the_connection_closed(served)
         assert_refused(read_answer(sock), 414, "uri_too_long")
 
 
+def test_bytes_that_are_not_http_are_a_400_in_the_error_body(served):
+    with connect(served) as sock:
+        sock.sendall(b"HELLO THERE\r\n\r\n")
+        assert_refused(read_answer(sock), 400, "bad_request")
+
+
 def test_a_huge_header_block_is_a_431_once_past_the_limit_not_after_it_is_read(served):
     limit = Settings().max_header_bytes
     with connect(served) as sock:  # a header block just within the limit reaches the app
@@ -105,6 +111,16 @@ def test_a_huge_header_block_is_a_431_once_past_the_limit_not_after_it_is_read(s
     # answered with a fifth of the 5 MB sent: the rest was never taken (kernel buffers and one
     # socket read of the server account for what was sent beyond the 16 KiB limit)
     assert sent < HEAD_ROOM / 5, sent
+
+
+def test_each_request_on_a_kept_alive_connection_has_the_whole_header_limit(served):
+    limit = Settings().max_header_bytes
+    pad = {"x-pad": "a" * (limit * 3 // 5)}  # two of them together would be past the limit
+    host, port, _robot = served
+    with httpx.Client(base_url=f"http://{host}:{port}", timeout=10) as client:
+        answers = [client.get("/openapi.json", headers=pad) for _ in range(3)]
+    assert [answer.status_code for answer in answers] == [200, 200, 200]
+    assert len({answer.extensions["network_stream"] for answer in answers}) == 1
 
 
 def test_a_stalled_head_is_a_408_after_the_read_timeout_while_robots_are_served(served):

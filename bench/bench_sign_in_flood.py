@@ -51,6 +51,9 @@ def parse_args() -> argparse.Namespace:
         help="addresses the flood comes from (X-Forwarded-For, which the server trusts from "
         "127.0.0.1): 1 meets the per-address limit at once, many reach the password check",
     )
+    add("--call", choices=["sign-in", "unauthenticated"], default="sign-in",
+        help="what the flood posts: wrong passwords, or (a control) a call without credentials "
+        "that fails as fast (`GET /api/v1/map`, 401)")  # fmt: skip
     add("--phase", type=float, default=6.0, help="seconds per phase (default 6)")
     add("--rounds", type=int, default=3, help="quiet/flood rounds (default 3)")
     add("--seed", type=int, default=7)
@@ -123,7 +126,8 @@ def _start_flood(args: argparse.Namespace, base: str) -> subprocess.Popen:
     """The flood in its own process, for a phase (it says when it starts)."""
     cmd = [sys.executable, __file__, "--role", "flood", "--url", base,
            "--flooders", str(args.flooders), "--addresses", str(args.addresses),
-           "--phase", str(args.phase + 1.0), "--seed", str(args.seed)]  # fmt: skip
+           "--phase", str(args.phase + 1.0), "--seed", str(args.seed),
+           "--call", args.call]  # fmt: skip
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "flooding"
     return proc
@@ -167,7 +171,10 @@ async def flood(args: argparse.Namespace) -> dict:
                 forwarded = f"10.{i >> 16 & 255}.{i >> 8 & 255}.{i & 255}"
                 headers = {"X-Forwarded-For": forwarded} if args.addresses > 1 else {}
                 body = {"name": name, "password": secrets.token_urlsafe(12)}
-                answer = await client.post("/api/v1/session", json=body, headers=headers)
+                if args.call == "unauthenticated":
+                    answer = await client.get("/api/v1/map", headers=headers)
+                else:
+                    answer = await client.post("/api/v1/session", json=body, headers=headers)
                 answers[str(answer.status_code)] += 1
 
     print("flooding", flush=True)
@@ -184,7 +191,8 @@ def report(args: argparse.Namespace, figures: dict) -> None:
     samples, failed, answers = figures["samples"], figures["failed"], figures["answers"]
     print(
         f"\n{args.backend}, {args.robots} robots every {args.interval:g} s, {args.flooders} "
-        f"flooders from {args.addresses} address(es), {args.rounds} x {args.phase:g} s each"
+        f"flooders ({args.call}) from {args.addresses} address(es), "
+        f"{args.rounds} x {args.phase:g} s each"
     )
     print(f"{'heartbeats':<12}{'n':>7}{'failed':>8}{'p50 ms':>9}{'p99 ms':>9}")
     for kind in ("quiet", "flood"):
@@ -197,7 +205,7 @@ def report(args: argparse.Namespace, figures: dict) -> None:
     total = sum(answers.values())
     seconds = args.rounds * (args.phase + 1.0)
     shares = ", ".join(f"{status}: {count}" for status, count in sorted(answers.items()))
-    print(f"sign-in attempts answered: {total} ({total / seconds:.0f}/s) - {shares}")
+    print(f"flood calls answered: {total} ({total / seconds:.0f}/s) - {shares}")
 
 
 if __name__ == "__main__":

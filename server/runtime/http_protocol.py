@@ -55,7 +55,8 @@ class HeadBounds:
 
     def _bound(self, limits: Limits) -> None:
         self.limits, self.head = limits, HeadMeter(limits)
-        self.head_timer: Any = None
+        self.head_started: float | None = None  # when the head due began (loop time)
+        self.head_timer: Any = None  # one per connection, re-armed as heads come
         self.refused = False
 
     def _reading_head(self) -> bool:
@@ -73,7 +74,7 @@ class HeadBounds:
             if room <= 0:
                 return self._refuse(self.head.refusal())
             self._start_head_clock()
-            part, data = data[:room], data[room:]
+            part, data = (data, b"") if len(data) <= room else (data[:room], data[room:])
             self.head.count(part)
             super().data_received(part)
             if self.refused or self.transport.is_closing():
@@ -93,24 +94,35 @@ class HeadBounds:
         self._refuse(Refused(400, "bad_request", "the request is not valid HTTP/1.1"))
 
     def connection_lost(self, exc: Exception | None) -> None:
-        self._stop_head_clock()
+        self._cancel_head_clock()
         super().connection_lost(exc)
 
     def _start_head_clock(self) -> None:
-        if self.head_timer is None:
-            self.head_timer = self.loop.call_later(self.limits.read_timeout_s, self._head_late)
+        if self.head_started is None:
+            self.head_started = self.loop.time()
+            if self.head_timer is None:
+                due = self.head_started + self.limits.read_timeout_s
+                self.head_timer = self.loop.call_at(due, self._head_late)
 
     def _stop_head_clock(self) -> None:
+        """The head came: its clock stops (the timer, if set, finds nothing due and lapses)."""
+        self.head_started = None
+
+    def _cancel_head_clock(self) -> None:
+        self.head_started = None
         if self.head_timer is not None:
             self.head_timer.cancel()
             self.head_timer = None
 
     def _head_late(self) -> None:
-        """The read timeout passed with the head incomplete: a 408, or silence if none began."""
+        """The read timeout passed with a head incomplete: a 408, or silence if none began."""
         self.head_timer = None
-        if self.transport.is_closing() or not self._reading_head():
+        if self.head_started is None or self.transport.is_closing() or not self._reading_head():
             return
-        if self.head.size == 0:
+        due = self.head_started + self.limits.read_timeout_s
+        if self.loop.time() < due:  # a later head than the one this timer was set for
+            self.head_timer = self.loop.call_at(due, self._head_late)
+        elif self.head.size == 0:
             self.transport.close()
         else:
             self._refuse(too_slow("request line and headers"))
@@ -119,7 +131,7 @@ class HeadBounds:
         """Answers the error body, stops reading requests, and closes once the client has had
         the time to read the answer (closing at once could reset the connection under it)."""
         self.refused = True
-        self._stop_head_clock()
+        self._cancel_head_clock()
         if self.cycle is not None and not self.cycle.response_complete:
             # a pipelined head out of bounds while a response is written: no answer may go
             # between that response's bytes, so the connection is only closed

@@ -5,6 +5,7 @@ from __future__ import annotations
 import ipaddress
 
 from fastapi import APIRouter, Request, Response
+from starlette.concurrency import run_in_threadpool
 
 from server.db import SessionDep
 from server.deps import SESSION_COOKIE, NowDep, SettingsDep, StaffDep
@@ -17,7 +18,7 @@ router = APIRouter(tags=["session"], responses=ERRORS)
 
 
 @router.post("/session", response_model=Principal)
-def sign_in(
+async def sign_in(
     body: Login,
     request: Request,
     response: Response,
@@ -27,7 +28,11 @@ def sign_in(
 ):
     """Checks the password and sets the session cookie (429 with `Retry-After` after too many
     failed attempts on the name or from the address)."""
-    user, token = guarded_sign_in(request, session, body.name, body.password, now, settings)
+    address = client_address(request)
+    async with request.app.state.sign_in_guard.turn(name=body.name, address=address):
+        user, token = await run_in_threadpool(
+            guarded_sign_in, request, session, body.name, body.password, now, settings
+        )
     set_session_cookie(request, response, token, settings)
     return Principal(kind="user", id=user.id, name=user.name, is_admin=user.is_admin)
 
@@ -35,11 +40,15 @@ def sign_in(
 def guarded_sign_in(request: Request, session, name: str, password: str, now, settings: Settings):
     """`staff.sign_in` under the attempt limit of the name and the address (for the API's
     sign-in and the pages' alike): the user and the session's secret."""
-    address = request.client.host if request.client else "unknown"
-    with request.app.state.sign_in_guard.attempt(name=name, address=address):
+    with request.app.state.sign_in_guard.attempt(name=name, address=client_address(request)):
         return staff.sign_in(
             session=session, name=name, password=password, now=now, ttl_s=settings.session_ttl_s
         )
+
+
+def client_address(request: Request) -> str:
+    """The address the attempt limit counts by (the proxy's `X-Forwarded-For` if trusted)."""
+    return request.client.host if request.client else "unknown"
 
 
 def set_session_cookie(

@@ -1,4 +1,4 @@
-"""uvicorn's HTTP/1.1 protocol (h11) held to the request limits while a request's head is read:
+"""uvicorn's HTTP/1.1 protocols (httptools, h11) held to the request limits while a head is read:
 the request line and the header block are counted before they reach the parser (a longer line is
 a 414, a longer block a 431, never more than the limit buffered), and the head must arrive within
 the read timeout (else a 408), each answered with the contract's error body and the connection
@@ -29,7 +29,7 @@ class HeadMeter:
         self.reset()
 
     def reset(self) -> None:
-        self.size, self.line_size, self.block_size = 0, None, 0  # line_size: once its CRLF came
+        self.size, self.line_size = 0, None  # line_size: the request line's, once its LF came
 
     def room(self) -> int:
         """How many more bytes the head may take."""

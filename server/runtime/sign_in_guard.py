@@ -4,10 +4,11 @@ time, so neither guessing nor a flood of attempts takes the robots' processor.""
 
 from __future__ import annotations
 
+import asyncio
 import threading
 from collections import OrderedDict
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import AsyncIterator, Callable, Iterator
+from contextlib import asynccontextmanager, contextmanager
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 
@@ -34,17 +35,33 @@ class SignInGuard:
 
     def __init__(self, clock: Callable[[], datetime]) -> None:
         self._clock, self._lock, self._checking = clock, threading.Lock(), threading.Lock()
+        self._turn = asyncio.Lock()  # the event loop's side of `_checking`
         self._failures: OrderedDict[tuple[str, str], Failures] = OrderedDict()
+
+    @asynccontextmanager
+    async def turn(self, *, name: str, address: str) -> AsyncIterator[None]:
+        """On the event loop, before a worker thread is taken: refuses an attempt while a key is
+        locked out, and waits (holding no thread) for the check under way; the body then runs
+        `attempt` in a thread. A flood of attempts so holds one worker thread at most, which
+        would otherwise contend for the interpreter with the robots' writer."""
+        self._refuse_if_locked(_keys(name, address), self._clock())
+        try:
+            await asyncio.wait_for(self._turn.acquire(), CHECK_WAIT_S)
+        except TimeoutError:
+            raise _busy() from None
+        try:
+            yield
+        finally:
+            self._turn.release()
 
     @contextmanager
     def attempt(self, *, name: str, address: str) -> Iterator[None]:
         """Refuses the attempt while a key is locked out or another check runs; counts it as a
         failure if the body refuses the password (Unauthenticated)."""
-        now = self._clock()
-        keys = [("user", name.casefold()), ("address", address)]
+        now, keys = self._clock(), _keys(name, address)
         self._refuse_if_locked(keys, now)
         if not self._checking.acquire(timeout=CHECK_WAIT_S):
-            raise TooManyAttempts("another sign-in is being checked; retry shortly", 1)
+            raise _busy()
         try:
             yield
         except Unauthenticated:
@@ -83,3 +100,11 @@ class SignInGuard:
     def _forget(self, key: tuple[str, str]) -> None:
         with self._lock:
             self._failures.pop(key, None)
+
+
+def _keys(name: str, address: str) -> list[tuple[str, str]]:
+    return [("user", name.casefold()), ("address", address)]
+
+
+def _busy() -> TooManyAttempts:
+    return TooManyAttempts("another sign-in is being checked; retry shortly", 1)

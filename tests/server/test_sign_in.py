@@ -3,6 +3,7 @@ failed attempts per name and per address are held back (429 with `Retry-After`).
 
 from __future__ import annotations
 
+import asyncio
 import stat
 
 import httpx
@@ -72,6 +73,16 @@ async def test_only_one_password_is_checked_at_a_time(hermes):
         busy = await sign_in(hermes, password="correct horse")
     assert busy.status_code == 429 and busy.headers["retry-after"] == "1"
     assert (await sign_in(hermes, password="correct horse")).status_code == 200
+
+
+async def test_attempts_beyond_the_one_being_checked_wait_without_reaching_a_check(hermes):
+    add_user(hermes)
+    guard = hermes.app.state.sign_in_guard
+    async with guard._turn:  # as while one check is under way
+        waited = await asyncio.gather(*(sign_in(hermes) for _ in range(8)))
+    assert [answer.status_code for answer in waited] == [429] * 8
+    # none of them was checked, so none counted: the name still has its 5 attempts
+    assert [(await sign_in(hermes)).status_code for _ in range(6)] == [401] * 5 + [429]
 
 
 async def test_a_401_says_how_to_authenticate(hermes):

@@ -4,18 +4,20 @@ from __future__ import annotations
 
 from datetime import datetime
 
-from sqlalchemy import select
 from sqlalchemy.exc import SQLAlchemyError
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session
 
-from server.models import Delivery, Robot, Trip
+from server.models import Delivery
 from server.schemas import DeliveryCreate, DeliveryRead, delivery_read
-from server.services import trips
+from server.services import events, trips
+from server.services.dispatch import dispatch_queue
 from server.services.errors import Conflict, Invalid, NotFound
 from server.services.maps import MapView
 from server.services.request_keys import RequestKey
 from server.services.status import set_delivery_status
 from server.settings import Settings
+from server.store import deliveries as store
+from server.store import robots as robot_rows
 
 CANCELLABLE = ("queued", "assigned", "picking_up", "awaiting_load")
 
@@ -47,8 +49,7 @@ def queue(*, session: Session, request: DeliveryCreate, view: MapView, now: date
         created_at=now,
         updated_at=now,
     )
-    session.add(delivery)
-    session.flush()
+    store.add(session, delivery)
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
     return delivery
 
@@ -77,18 +78,26 @@ def submit_and_dispatch(
 def dispatch(*, session: Session, view: MapView, now: datetime) -> int:
     """Hands queued deliveries to idle robots now, rather than at their next poll, and commits.
     If assigning fails, the deliveries stay queued for the robots' next polls."""
+    messages: list[tuple[str, dict]] = []
     try:
         with session.begin_nested():
-            started = trips.dispatch_queue(session=session, view=view, now=now)
-    except SQLAlchemyError:
-        started = 0
+            started = dispatch_queue(
+                session.connection(),
+                view=view,
+                now=now,
+                publish=lambda kind, body: messages.append((kind, body)),
+            )
+    except SQLAlchemyError:  # fmt: skip
+        started, messages = 0, []
+    for kind, body in messages:  # out with the commit, unless assigning failed
+        events.publish(session, kind, body)
     session.commit()
     return started
 
 
 def get(*, session: Session, delivery_id: int) -> Delivery:
     """One delivery with its steps, or NotFound."""
-    delivery = session.get(Delivery, delivery_id, options=[selectinload(Delivery.steps)])
+    delivery = store.get(session, delivery_id)
     if delivery is None:
         raise NotFound(f"no delivery {delivery_id}", field="delivery_id")
     return delivery
@@ -96,10 +105,7 @@ def get(*, session: Session, delivery_id: int) -> Delivery:
 
 def list_all(*, session: Session, status: str | None = None) -> list[Delivery]:
     """All deliveries, newest first, optionally of one status."""
-    query = select(Delivery).options(selectinload(Delivery.steps)).order_by(Delivery.id.desc())
-    if status is not None:
-        query = query.where(Delivery.status == status)
-    return list(session.scalars(query))
+    return store.all_deliveries(session, status)
 
 
 def confirm_loaded(
@@ -108,7 +114,7 @@ def confirm_loaded(
     """Staff confirm the mail is aboard: the delivery leg can start."""
     delivery = _locked(session, delivery_id)
     _expect(delivery, "awaiting_load", "loaded")
-    trips.loaded(session=session, trip=_trip(session, delivery), now=now, view=view, source="staff")
+    trips.loaded(session=session, trip_id=delivery.trip_id, now=now, view=view, source="staff")
     session.commit()
     return delivery
 
@@ -121,7 +127,7 @@ def confirm_received(
     _expect(delivery, "awaiting_receipt", "received")
     trips.received(
         session=session,
-        trip=_trip(session, delivery),
+        trip_id=delivery.trip_id,
         now=now,
         settings=settings,
         view=view,
@@ -139,9 +145,7 @@ def cancel(*, session: Session, delivery_id: int, now: datetime) -> Delivery:
             f"a delivery that is {delivery.status} cannot be cancelled", code="bad_status"
         )
     if delivery.trip_id is not None:
-        trips.abort(
-            session=session, trip=_trip(session, delivery), now=now, reason="delivery cancelled"
-        )
+        trips.abort(session=session, trip_id=delivery.trip_id, now=now, reason="delivery cancelled")
     set_delivery_status(
         session, delivery, "cancelled", now=now, reason="cancelled by staff", source="staff"
     )
@@ -151,15 +155,10 @@ def cancel(*, session: Session, delivery_id: int, now: datetime) -> Delivery:
 
 def _locked(session: Session, delivery_id: int) -> Delivery:
     """The delivery, locked, after its robot (robot calls lock the robot first: same order)."""
-    robot_id = session.scalar(select(Delivery.robot_id).where(Delivery.id == delivery_id))
+    robot_id = store.robot_of(session, delivery_id)
     if robot_id is not None:
-        session.scalars(select(Robot).where(Robot.id == robot_id).with_for_update()).first()
-    delivery = session.scalars(
-        select(Delivery)
-        .where(Delivery.id == delivery_id)
-        .with_for_update()
-        .options(selectinload(Delivery.steps))
-    ).first()
+        robot_rows.lock_one(session, robot_id)
+    delivery = store.lock(session, delivery_id)
     if delivery is None:
         raise NotFound(f"no delivery {delivery_id}", field="delivery_id")
     return delivery
@@ -172,10 +171,3 @@ def _expect(delivery: Delivery, status: str, action: str) -> None:
             f"it cannot be marked {action}",
             code="bad_status",
         )
-
-
-def _trip(session: Session, delivery: Delivery) -> Trip:
-    trip = session.get(Trip, delivery.trip_id)
-    assert trip is not None, "a delivery under way always has its trip"
-    session.get(Robot, trip.robot_id)
-    return trip

@@ -5,10 +5,10 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import event, insert
+from sqlalchemy import event
 from sqlalchemy.orm import Session
 
-from server.models import Event
+from server.store import events as store
 
 OUTBOX = "hermes_outbox"
 LOG = "hermes_log"
@@ -36,7 +36,7 @@ def write_log(session: Session) -> None:
     """Writes the entries logged so far, in order (before SQL that logs entries of its own)."""
     entries = session.info.pop(LOG, None)
     if entries:
-        session.connection().execute(insert(Event.__table__), entries)
+        store.append(session.connection(), entries)
 
 
 def flush(session: Session) -> None:

@@ -4,17 +4,19 @@ from __future__ import annotations
 
 import functools
 from datetime import datetime, timedelta
-from typing import Any
 
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
-from server.models import Delivery, Leg, Robot, Trip
-from server.services import events, staff, trips
+from server.schemas import robot_row_message
+from server.services import events, staff
 from server.services.maps import MapView
-from server.services.status import publish_robot
 from server.services.trip_change import TripChange
 from server.settings import Settings
+from server.store import deliveries as delivery_rows
+from server.store import robots as robot_rows
+from server.store import trips as trip_rows
+
+FINAL = ("delivered", "cancelled", "failed")  # a delivery's statuses that stay as they are
 
 
 def sweep(*, session: Session, now: datetime, settings: Settings, view: MapView | None) -> int:
@@ -32,37 +34,29 @@ def sweep(*, session: Session, now: datetime, settings: Settings, view: MapView 
 
 def mark_offline(*, session: Session, now: datetime, timeout_s: float) -> int:
     """Marks robots silent for longer than the timeout offline and requeues their mail."""
-    cutoff = now - timedelta(seconds=timeout_s)
-    silent = list(
-        session.scalars(
-            select(Robot)
-            .where(Robot.online.is_(True), Robot.last_seen_at < cutoff)
-            .with_for_update(skip_locked=True)
-        )
-    )
+    connection = session.connection()
+    silent = robot_rows.lock_silent(connection, now - timedelta(seconds=timeout_s))
+    trips = trip_rows.load(connection, {r["trip_id"] for r in silent if r["trip_id"]})
+    deliveries = delivery_rows.rows(connection, {trip.delivery_id for trip in trips.values()})
+    publish = functools.partial(events.publish, session)
     for robot in silent:
-        _take_offline(session, robot, now, timeout_s)
+        robot["online"] = False
+        events.log(session, at=now, source="server", kind="robot_offline", robot_id=robot["id"],
+                   data={"last_seen_at": robot["last_seen_at"].isoformat(),
+                         "timeout_s": timeout_s})  # fmt: skip
+        trip = trips.get(robot["trip_id"])
+        if trip is not None:
+            reason = f"robot {robot['name']} went offline (no heartbeat for {timeout_s:g} s)"
+            events.write_log(session)  # the log in order: the robot's entry, then the trip's
+            delivery = deliveries[trip.delivery_id]
+            change = TripChange(connection, robot, delivery, trip, now=now, publish=publish)
+            change.finish("aborted", reason)
+            if delivery["status"] not in FINAL:
+                change.requeue(reason)
+            change.store()
+        events.publish(session, "robot", robot_row_message(robot))
+    robot_rows.write_state(connection, silent)
     return len(silent)
-
-
-def _take_offline(session: Session, robot: Robot, now: datetime, timeout_s: float) -> None:
-    robot.online = False
-    events.log(
-        session,
-        at=now,
-        source="server",
-        kind="robot_offline",
-        robot_id=robot.id,
-        data={"last_seen_at": robot.last_seen_at.isoformat(), "timeout_s": timeout_s},
-    )
-    trip = trips.current_trip(session, robot)
-    if trip is not None:
-        reason = f"robot {robot.name} went offline (no heartbeat for {timeout_s:g} s)"
-        trips.abort(session=session, trip=trip, now=now, reason=reason)
-        delivery = session.get(Delivery, trip.delivery_id)
-        if delivery is not None and delivery.status not in ("delivered", "cancelled", "failed"):
-            trips.requeue(session=session, delivery=delivery, now=now, reason=reason)
-    publish_robot(session, robot)
 
 
 def end_dwells(*, session: Session, now: datetime, settings: Settings, view: MapView) -> None:
@@ -78,34 +72,13 @@ def end_dwells(*, session: Session, now: datetime, settings: Settings, view: Map
     for kind, dwell in (("pickup", settings.load_dwell_s), ("delivery", settings.receipt_dwell_s)):
         if dwell is None:
             continue
-        for trip_id, robot_id in _due(session, kind, now - timedelta(seconds=dwell)):
-            if _lock_robot(connection, robot_id):
+        for trip_id, robot_id in trip_rows.due_dwells(
+            connection, kind, now - timedelta(seconds=dwell)
+        ):
+            if robot_rows.try_lock(connection, robot_id):
                 change = TripChange.load(connection, trip_id, now=now, publish=publish)
                 change.apply_dwell(view, settings)
                 if change.entries:  # the robot's own call may have applied it meanwhile
                     change.store()
             session.commit()
             connection = session.connection()
-
-
-def _due(session: Session, kind: str, arrived_by: datetime) -> list[tuple[int, int]]:
-    """(trip, robot) of the active trips whose `kind` leg has waited at its dock long enough."""
-    rows = session.execute(
-        select(Trip.id, Trip.robot_id)
-        .join(Leg, Leg.trip_id == Trip.id)
-        .where(
-            Trip.status == "active",
-            Leg.status == "arrived",
-            Leg.kind == kind,
-            Leg.arrived_at <= arrived_by,
-        )
-    )
-    return [(trip_id, robot_id) for trip_id, robot_id in rows]
-
-
-def _lock_robot(connection: Any, robot_id: int) -> bool:
-    """Whether the robot's row is now locked for this transaction (False if another holds it)."""
-    found = connection.execute(
-        select(Robot.id).where(Robot.id == robot_id).with_for_update(skip_locked=True)
-    )
-    return found.first() is not None

@@ -8,13 +8,16 @@ from collections.abc import Callable
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import select
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session
 
 from server.domain.routing import Topology, TunnelEdge, build_topology
-from server.models import Building, NodeRow, TunnelMapRow, TunnelRow
+from server.models import NodeRow, TunnelMapRow, TunnelRow
 from server.services import events
 from server.services.errors import Invalid, NotFound
+from server.store import maps as store
+from server.store.maps import buildings, current_map_key
+
+__all__ = ["MapCache", "MapView", "buildings", "current_map", "current_map_key", "import_map"]
 
 
 def import_map(
@@ -28,12 +31,7 @@ def import_map(
     except MapError as exc:
         first = exc.issues[0] if exc.issues else None
         raise Invalid(str(exc), field=first.element if first else None, code="bad_map") from exc
-    row = _map_row(parsed, data, now)
-    session.add(row)
-    session.flush()
-    session.add_all(
-        Building(map_id=row.id, name=name, node=node) for name, node in parsed.buildings().items()
-    )
+    row = store.add(session, _map_row(parsed, data, now), parsed.buildings())
     events.log(
         session,
         at=now,
@@ -72,31 +70,12 @@ def _map_row(parsed: Any, data: dict[str, Any], now: datetime) -> TunnelMapRow:
     return row
 
 
-def current_map_key(session: Session) -> tuple[int, int] | None:
-    """The (id, revision) of the map in use, or None before any map is imported."""
-    row = session.execute(
-        select(TunnelMapRow.id, TunnelMapRow.revision).order_by(TunnelMapRow.id.desc()).limit(1)
-    ).first()
-    return None if row is None else (row[0], row[1])
-
-
 def current_map(session: Session) -> TunnelMapRow:
     """The map in use, with its nodes and tunnels."""
-    row = session.scalars(
-        select(TunnelMapRow)
-        .options(selectinload(TunnelMapRow.nodes), selectinload(TunnelMapRow.tunnels))
-        .order_by(TunnelMapRow.id.desc())
-        .limit(1)
-    ).first()
+    row = store.current_map_row(session)
     if row is None:
         raise NotFound("no tunnel map has been imported yet", code="no_map")
     return row
-
-
-def buildings(session: Session, map_id: int) -> dict[str, str]:
-    """Building name -> dock node, for one map."""
-    rows = session.execute(select(Building.name, Building.node).where(Building.map_id == map_id))
-    return {name: node for name, node in rows}
 
 
 def topology_of(row: TunnelMapRow) -> Topology:

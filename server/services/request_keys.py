@@ -8,11 +8,11 @@ from dataclasses import dataclass
 from datetime import datetime
 
 from pydantic import BaseModel
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.models import Delivery, DeliveryRequestKey
 from server.services.errors import Conflict
+from server.store import deliveries as store
 
 
 @dataclass(frozen=True)
@@ -24,11 +24,7 @@ class RequestKey:
 
     def earlier(self, session: Session, request: BaseModel) -> int | None:
         """The delivery this key made already, if any (409 if it was for another request)."""
-        row = session.scalars(
-            select(DeliveryRequestKey).where(
-                DeliveryRequestKey.caller == self.caller, DeliveryRequestKey.key == self.key
-            )
-        ).first()
+        row = store.request_key(session, self.caller, self.key)
         if row is None:
             return None
         if row.request_hash != _digest(request):
@@ -38,9 +34,9 @@ class RequestKey:
 
     def keep(self, session: Session, request: BaseModel, delivery: Delivery, now: datetime) -> None:
         """Remembers the key with the delivery it made (committed with it)."""
-        session.add(DeliveryRequestKey(caller=self.caller, key=self.key,
-                                       request_hash=_digest(request), delivery_id=delivery.id,
-                                       created_at=now))  # fmt: skip
+        row = DeliveryRequestKey(caller=self.caller, key=self.key, request_hash=_digest(request),
+                                 delivery_id=delivery.id, created_at=now)  # fmt: skip
+        store.keep_request_key(session, row)
 
 
 def _digest(request: BaseModel) -> str:

@@ -1,5 +1,6 @@
 """Robots' calls in batches: load what the batch needs → check each call → apply its rule →
-commit once (the stream messages go out with the commit). A single call is a batch of one.
+store → commit once (the stream messages go out with the commit). A single call is a batch
+of one.
 
 Every call checks what it can refuse (the token, a beacon the map does not have) before it
 changes anything, so one robot's mistake is its own answer and the rest of the batch stands."""
@@ -9,17 +10,19 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from datetime import datetime
+from types import SimpleNamespace
 from typing import Any
 
-from sqlalchemy import select
-from sqlalchemy.orm import Session, joinedload
+from sqlalchemy.engine import Connection
+from sqlalchemy.orm import Session
 
-from server.models import Delivery, Robot, Trip
 from server.services import robots
 from server.services.errors import DomainError
 from server.services.maps import MapCache, MapView
-
-LOADED = "hermes_batch_rows"
+from server.store import deliveries as delivery_rows
+from server.store import robots as robot_rows
+from server.store import trips as trip_rows
+from server.store.robots import Row
 
 
 @dataclass
@@ -27,8 +30,8 @@ class Call:
     """One call: a robot's report (`robot_id`, its token and report) or a job of the fleet's
     (no robot), and the service that applies its rule."""
 
-    action: Callable[..., Any]  # action(session=, view=, now=, [robot=], **kwargs)
-    now: datetime
+    action: Callable[..., Any]  # a robot's: action(batch=, robot=, now=, [report=], **kwargs);
+    now: datetime  # a job's: action(session=, view=, now=, **kwargs)
     robot_id: int | None = None
     token: str | None = None
     report: Any = None
@@ -36,55 +39,65 @@ class Call:
     beacon: bool = False  # answered first: a robot waits for its instruction
 
 
+@dataclass
+class Batch:
+    """What a batch of robot calls holds: its robots' rows (locked), their trips with their
+    legs, and the trips' deliveries, as plain rows the rules change and the store writes."""
+
+    session: Session
+    view: MapView
+    robots: dict[int, Row]
+    trips: dict[int, SimpleNamespace]
+    deliveries: dict[int, Row]
+    matching: Any = None  # the queued deliveries matched with idle robots, made once
+
+    @property
+    def connection(self) -> Connection:
+        return self.session.connection()
+
+    def trip_of(self, robot: Row) -> SimpleNamespace | None:
+        """The robot's trip under way, if any."""
+        return None if robot["trip_id"] is None else self.trips.get(robot["trip_id"])
+
+
 def run_batch(session: Session, map_cache: MapCache, calls: list[Call]) -> list[Any]:
-    """Each call's answer, or the DomainError refusing it; commits the batch."""
+    """Each call's answer, or the DomainError refusing it; stores the robots and commits."""
     try:
         view = map_cache.view(session)
     except DomainError as exc:  # no map yet
         return [exc] * len(calls)
-    found = load_robots(session, [c.robot_id for c in calls if c.robot_id is not None])
-    with session.no_autoflush:  # one flush at the commit (rules that run SQL flush first)
-        outcomes = [_apply(session, view, call, found) for call in calls]
+    batch = load(session, view, {c.robot_id for c in calls if c.robot_id is not None})
+    heard: dict[int, Row] = {}
+    outcomes = [_apply(batch, call, heard) for call in calls]
+    robot_rows.write_state(batch.connection, list(heard.values()))
     session.commit()
     return outcomes
 
 
-def _apply(session: Session, view: MapView, call: Call, found: dict[int, Robot]) -> Any:
+def load(session: Session, view: MapView, ids: set[int]) -> Batch:
+    """The robots, locked in id order (the order every writer takes), with their trips, legs
+    and deliveries, in four queries whatever the batch's size."""
+    connection = session.connection()
+    found = robot_rows.lock(connection, ids)
+    trips = trip_rows.load(connection, {r["trip_id"] for r in found.values() if r["trip_id"]})
+    deliveries = delivery_rows.rows(connection, {trip.delivery_id for trip in trips.values()})
+    return Batch(session, view, found, trips, deliveries)
+
+
+def _apply(batch: Batch, call: Call, heard: dict[int, Row]) -> Any:
     """One call's rule, or the DomainError that refuses it before anything is changed."""
-    args = {"session": session, "view": view, "now": call.now, **call.kwargs}
     if call.robot_id is None:
-        return call.action(**args)
+        return call.action(session=batch.session, view=batch.view, now=call.now, **call.kwargs)
     try:
         robot = robots.authenticate(
-            robot=found.get(call.robot_id), robot_id=call.robot_id, token=call.token
+            robot=batch.robots.get(call.robot_id), robot_id=call.robot_id, token=call.token
         )
-        robots.check_report(call.report, view)
+        robots.check_report(call.report, batch.view)
     except DomainError as exc:
         return exc
-    robots.touch(session=session, robot=robot, now=call.now)
+    robots.touch(batch=batch, robot=robot, now=call.now)
+    heard[robot["id"]] = robot
+    args = {"batch": batch, "robot": robot, "now": call.now, **call.kwargs}
     if call.report is not None:
         args["report"] = call.report
-    return call.action(robot=robot, **args)
-
-
-def load_robots(session: Session, ids: list[int]) -> dict[int, Robot]:
-    """The robots, locked in id order (the order every writer takes), with their trips, legs
-    and deliveries, in three queries whatever the batch's size (the session keeps them: its
-    identity map alone would let them go)."""
-    if not ids:
-        return {}
-    query = select(Robot).where(Robot.id.in_(set(ids))).order_by(Robot.id).with_for_update()
-    found = {robot.id: robot for robot in session.scalars(query)}
-    trip_ids = {robot.trip_id for robot in found.values() if robot.trip_id is not None}
-    if trip_ids:
-        trips = (
-            session.scalars(
-                select(Trip).where(Trip.id.in_(trip_ids)).options(joinedload(Trip.legs))
-            )
-            .unique()
-            .all()
-        )
-        delivery_ids = {trip.delivery_id for trip in trips}
-        deliveries = session.scalars(select(Delivery).where(Delivery.id.in_(delivery_ids))).all()
-        session.info[LOADED] = (trips, deliveries)
-    return found
+    return call.action(**args)

@@ -8,7 +8,6 @@ from datetime import datetime, timedelta
 
 from argon2 import PasswordHasher
 from argon2.exceptions import InvalidHashError, VerificationError
-from sqlalchemy import delete, select
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
@@ -16,6 +15,7 @@ from server.models import ApiKey, StaffSession, User
 from server.schemas import Principal
 from server.services import events
 from server.services.errors import Conflict, Forbidden, Unauthenticated
+from server.store import staff as store
 
 _HASHER = PasswordHasher()
 # checked when no user has the name given, so that an unknown name costs what a wrong password does
@@ -38,8 +38,7 @@ def create_user(
     """Creates a staff account; generates a password when none is given; returns both."""
     password = password or secrets.token_urlsafe(12)
     user = User(name=name, password_hash=_HASHER.hash(password), is_admin=admin, created_at=now)
-    session.add(user)
-    _commit_unique(session, f"a user called {name!r} already exists")
+    _add_unique(session, user, f"a user called {name!r} already exists")
     events.log(session, at=now, source="staff", kind="user_created", data={"name": name})
     session.commit()
     return user, password
@@ -51,8 +50,7 @@ def create_api_key(
     """Creates an API key for tools; returns the row and the key (shown once)."""
     key = new_secret("hk")
     row = ApiKey(name=name, key_hash=hash_token(key), is_admin=admin, created_at=now)
-    session.add(row)
-    _commit_unique(session, f"an API key called {name!r} already exists")
+    _add_unique(session, row, f"an API key called {name!r} already exists")
     events.log(session, at=now, source="staff", kind="api_key_created", data={"name": name})
     session.commit()
     return row, key
@@ -62,46 +60,33 @@ def sign_in(
     *, session: Session, name: str, password: str, now: datetime, ttl_s: float
 ) -> tuple[User, str]:
     """Checks a password and opens a session; returns the user and the session secret."""
-    user = session.scalars(select(User).where(User.name == name)).first()
+    user = store.user_named(session, name)
     password_hash = user.password_hash if user is not None else _UNKNOWN_USER_HASH
     if not _password_matches(password_hash, password) or user is None:
         raise Unauthenticated("wrong name or password", field="password")
     token = new_secret("hs")
-    session.add(
-        StaffSession(
-            user_id=user.id,
-            token_hash=hash_token(token),
-            created_at=now,
-            expires_at=now + timedelta(seconds=ttl_s),
-        )
-    )
+    expires_at = now + timedelta(seconds=ttl_s)
+    row = StaffSession(user_id=user.id, token_hash=hash_token(token), created_at=now,
+                       expires_at=expires_at)  # fmt: skip
+    store.add(session, row)
     session.commit()
     return user, token
 
 
 def purge_expired_sessions(*, session: Session, now: datetime) -> int:
     """Deletes the sessions that have expired; how many (the sweep calls it)."""
-    result = session.execute(delete(StaffSession).where(StaffSession.expires_at <= now))
-    return result.rowcount or 0
+    return store.purge_expired(session, now)
 
 
 def sign_out(*, session: Session, token: str) -> None:
     """Ends the session with this secret, if any."""
-    row = session.scalars(
-        select(StaffSession).where(StaffSession.token_hash == hash_token(token))
-    ).first()
-    if row is not None:
-        session.delete(row)
+    if store.end_session(session, hash_token(token)):
         session.commit()
 
 
 def principal_from_session(*, session: Session, token: str, now: datetime) -> Principal | None:
     """The signed-in user behind a session cookie, if it is valid and not expired."""
-    row = session.execute(
-        select(User, StaffSession.expires_at)
-        .join(StaffSession, StaffSession.user_id == User.id)
-        .where(StaffSession.token_hash == hash_token(token))
-    ).first()
+    row = store.session_user(session, hash_token(token))
     if row is None or row[1] <= now:
         return None
     user = row[0]
@@ -110,7 +95,7 @@ def principal_from_session(*, session: Session, token: str, now: datetime) -> Pr
 
 def principal_from_key(*, session: Session, key: str) -> Principal | None:
     """The API key with this secret, if one was issued."""
-    row = session.scalars(select(ApiKey).where(ApiKey.key_hash == hash_token(key))).first()
+    row = store.api_key(session, hash_token(key))
     if row is None:
         return None
     return Principal(kind="api_key", id=row.id, name=row.name, is_admin=row.is_admin)
@@ -129,10 +114,10 @@ def _password_matches(password_hash: str, password: str) -> bool:
         return False
 
 
-def _commit_unique(session: Session, message: str) -> None:
-    """Flushes a new row, turning a uniqueness violation into a 409."""
+def _add_unique(session: Session, row: User | ApiKey, message: str) -> None:
+    """Adds a new row, turning a uniqueness violation into a 409."""
     try:
-        session.flush()
+        store.add(session, row)
     except IntegrityError as exc:
         session.rollback()
         raise Conflict(message, field="name", code="duplicate") from exc

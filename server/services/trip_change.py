@@ -1,13 +1,11 @@
-"""A trip's life in plain statements: its rows (the trip and its legs, its robot, its delivery
-and the delivery's steps) read in a few queries, changed in memory by the transitions of a trip
-(a leg started, a robot arrived, mail loaded or received, the trip ended), and written back in
-a few statements with their log entries; the stream messages go to `publish` as they happen.
+"""A trip's life: its rows (the trip and its legs, its robot, its delivery and the delivery's
+steps), changed in memory by the transitions of a trip (a leg started, a robot arrived, mail
+loaded or received, the trip ended or failed, the mail requeued), then written back by the
+store in a few statements with their log entries; the stream messages go to `publish` as
+they happen. This is the one implementation of those transitions, for every caller: a batch
+of robot calls hands it the rows it holds, the staff's and the sweep's calls load them.
 
-This is the one implementation of those transitions: the ORM services (`trips.py`) call it
-after flushing their own changes and expire what it changed (a few statements per transition,
-not the ORM's unit of work, so that it holds the database only briefly).
-
-The caller holds the robot's row (every robot call locks it first, then its trip's rows)."""
+The caller holds the robot's row (every writer locks it first, then its trip's rows)."""
 
 from __future__ import annotations
 
@@ -16,29 +14,19 @@ from datetime import datetime
 from types import SimpleNamespace
 from typing import Any
 
-from sqlalchemy import bindparam, insert, select, update
 from sqlalchemy.engine import Connection
 
 from server.domain.trip import current_leg, dwell_over
-from server.models import Delivery, DeliveryStep, Event, Leg, Robot, Trip
 from server.schemas import delivery_read, robot_row_message, trip_read
 from server.services.maps import MapView
 from server.services.status import status_change
 from server.settings import Settings
+from server.store import deliveries as delivery_rows
+from server.store import events as log_rows
+from server.store import robots as robot_rows
+from server.store import trips as trip_rows
 
 Publish = Callable[[str, dict[str, Any]], None]  # a stream message queued for after commit
-
-_ROBOTS, _DELIVERIES, _STEPS = Robot.__table__, Delivery.__table__, DeliveryStep.__table__
-_TRIPS, _LEGS, _EVENTS = Trip.__table__, Leg.__table__, Event.__table__
-_LEG_FIELDS = ("status", "route", "started_at", "arrived_at", "done_at")
-_ROBOT_FIELDS = ("trip_id", "docked", "last_beacon")
-_DELIVERY_FIELDS = ("status", "updated_at", "reason", "robot_id", "trip_id")
-_TRIP_FIELDS = ("status", "ended_at", "reason")
-_UPDATE_LEG = (
-    update(_LEGS)
-    .where(_LEGS.c.id == bindparam("p_id"))
-    .values({name: bindparam(f"p_{name}", type_=_LEGS.c[name].type) for name in _LEG_FIELDS})
-)
 
 
 class TripChange:
@@ -55,14 +43,10 @@ class TripChange:
 
     @classmethod
     def load(cls, connection: Connection, trip_id: int, *, now: datetime, publish: Publish):
-        """The trip's rows as stored now."""
-        trip = SimpleNamespace(**_row(connection, _TRIPS, trip_id))
-        legs = connection.execute(
-            select(_LEGS).where(_LEGS.c.trip_id == trip_id).order_by(_LEGS.c.seq)
-        ).mappings()
-        trip.legs = [SimpleNamespace(**leg) for leg in legs]
-        robot = _row(connection, _ROBOTS, trip.robot_id)
-        delivery = _row(connection, _DELIVERIES, trip.delivery_id)
+        """The trip's rows as stored now (its robot's row locked by the caller)."""
+        trip = trip_rows.load(connection, {trip_id})[trip_id]
+        robot = robot_rows.lock(connection, {trip.robot_id})[trip.robot_id]
+        delivery = delivery_rows.row(connection, trip.delivery_id)
         return cls(connection, robot, delivery, trip, now=now, publish=publish)
 
     @classmethod
@@ -72,12 +56,10 @@ class TripChange:
         """A new trip of the robot (idle, locked) for the delivery (claimed): its pickup and
         delivery legs pending, the robot and the delivery assigned to it (in memory)."""
         values = {"robot_id": robot["id"], "delivery_id": delivery["id"], "status": "active"}
-        trip_id = connection.execute(
-            insert(_TRIPS).values(**values, created_at=now).returning(_TRIPS.c.id)
-        ).scalar_one()
+        trip_id = trip_rows.create(connection, {**values, "created_at": now})
         legs = [
-            _leg(trip_id, 0, "pickup", view.buildings[delivery["pickup"]]),
-            _leg(trip_id, 1, "delivery", view.buildings[delivery["destination"]]),
+            trip_rows.new_leg(trip_id, 0, "pickup", view.buildings[delivery["pickup"]]),
+            trip_rows.new_leg(trip_id, 1, "delivery", view.buildings[delivery["destination"]]),
         ]
         trip = SimpleNamespace(
             id=trip_id, **values, reason=None, created_at=now, ended_at=None, legs=legs
@@ -140,7 +122,7 @@ class TripChange:
         self.delivery_status("delivered", source=source)
         home = self.robot["home"]
         if settings.return_to_dock and home and home != leg.to_node:
-            self.trip.legs.append(_leg(self.trip.id, 2, "return", home))
+            self.trip.legs.append(trip_rows.new_leg(self.trip.id, 2, "return", home))
             self.start_leg(self.trip.legs[-1], view)
         else:
             self.finish("done")
@@ -154,6 +136,16 @@ class TripChange:
             self.loaded(view, source="server")
         else:
             self.received(view, settings, source="server")
+
+    def fail(self, reason: str) -> None:
+        """A leg that can no longer be driven: the trip is aborted and the delivery fails."""
+        self.finish("aborted", reason)
+        self.delivery_status("failed", reason)
+
+    def requeue(self, reason: str) -> None:
+        """Puts undelivered mail back in the queue, with the reason (its robot is gone)."""
+        self.delivery.update(robot_id=None, trip_id=None)
+        self.delivery_status("queued", reason)
 
     def finish(self, status: str, reason: str | None = None) -> None:
         """Ends the trip (done or aborted); its robot is free again."""
@@ -170,7 +162,7 @@ class TripChange:
         delivery.update(status_change(status, reason, self.now))
         step = {"status": status, "at": self.now, "reason": reason}
         if self._steps is None:
-            self._steps = _steps(self.connection, delivery["id"])
+            self._steps = delivery_rows.steps(self.connection, delivery["id"])
         self._steps.append(step)
         self.new_steps.append({**step, "delivery_id": delivery["id"]})
         self.log(
@@ -203,55 +195,8 @@ class TripChange:
 
     def store(self) -> None:
         """Writes the legs, the trip, the robot, the delivery, its new steps and the log."""
-        run = self.connection.execute
-        new = [vars(leg) for leg in self.trip.legs if getattr(leg, "id", None) is None]
-        old = [leg for leg in self.trip.legs if getattr(leg, "id", None) is not None]
-        if new:
-            run(insert(_LEGS), [{k: v for k, v in leg.items() if k != "id"} for leg in new])
-        if old:
-            run(_UPDATE_LEG, [_params(vars(leg), ("id", *_LEG_FIELDS)) for leg in old])
-        run(_set(_TRIPS, self.trip.id, {k: getattr(self.trip, k) for k in _TRIP_FIELDS}))
-        run(_set(_ROBOTS, self.robot["id"], {k: self.robot[k] for k in _ROBOT_FIELDS}))
-        run(_set(_DELIVERIES, self.delivery["id"], {k: self.delivery[k] for k in _DELIVERY_FIELDS}))
-        if self.new_steps:
-            run(insert(_STEPS), self.new_steps)
-        if self.entries:
-            run(insert(_EVENTS), self.entries)
+        trip_rows.write(self.connection, self.trip)
+        robot_rows.set_trip(self.connection, self.robot)
+        delivery_rows.write(self.connection, self.delivery, self.new_steps)
+        log_rows.append(self.connection, self.entries)
         self.new_steps, self.entries = [], []
-
-
-def _row(connection: Connection, table: Any, row_id: int) -> dict[str, Any]:
-    return dict(connection.execute(select(table).where(table.c.id == row_id)).mappings().one())
-
-
-def _steps(connection: Connection, delivery_id: int) -> list[dict[str, Any]]:
-    rows = connection.execute(
-        select(_STEPS.c.status, _STEPS.c.at, _STEPS.c.reason)
-        .where(_STEPS.c.delivery_id == delivery_id)
-        .order_by(_STEPS.c.id)
-    )
-    return [dict(row) for row in rows.mappings()]
-
-
-def _leg(trip_id: int, seq: int, kind: str, node: str) -> SimpleNamespace:
-    """A new leg, pending (no id until stored)."""
-    return SimpleNamespace(
-        id=None,
-        trip_id=trip_id,
-        seq=seq,
-        kind=kind,
-        to_node=node,
-        status="pending",
-        route=None,
-        started_at=None,
-        arrived_at=None,
-        done_at=None,
-    )
-
-
-def _set(table: Any, row_id: int, values: dict[str, Any]) -> Any:
-    return update(table).where(table.c.id == row_id).values(**values)
-
-
-def _params(values: dict[str, Any], names: tuple[str, ...]) -> dict[str, Any]:
-    return {f"p_{name}": values[name] for name in names}

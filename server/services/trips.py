@@ -1,12 +1,16 @@
-"""Trips and their legs: assigning deliveries, starting legs, arriving, and ending trips."""
+"""Trips and their legs: assigning deliveries, starting legs, arriving, and ending trips.
+
+Each transition is one of `trip_change.py`'s, run on the rows a batch of robot calls holds
+(`change`) or, for the staff's calls through the ORM, on rows read for it (`change_stored`)."""
 
 from __future__ import annotations
 
 import functools
 from collections.abc import Callable
 from datetime import datetime
+from typing import TYPE_CHECKING
 
-from sqlalchemy.orm import Session, selectinload
+from sqlalchemy.orm import Session
 
 from server.domain.assignment import match
 from server.domain.robot import TripStep
@@ -15,164 +19,121 @@ from server.models import Delivery, Leg, Robot, Trip
 from server.protocol import LegInfo, TripNone, TripStart
 from server.services import dispatch, events
 from server.services.maps import MapView
-from server.services.status import set_delivery_status
 from server.services.trip_change import TripChange
 from server.settings import Settings
+from server.store import deliveries as delivery_rows
+from server.store.robots import Row
 
-MATCHING = "hermes_matching"  # the session's matching of queued deliveries and idle robots
+if TYPE_CHECKING:
+    from server.services.robot_calls import Batch
+
+Transition = Callable[[TripChange], None]
 
 
-def request_trip(
-    *, session: Session, robot: Robot, view: MapView, now: datetime, settings: Settings
-) -> TripStart | TripNone:
+def request_trip(*, batch: Batch, robot: Row, now: datetime, settings: Settings):
     """The robot's next leg: the one under way, the next one once it may start, or a new trip."""
-    return _next_leg(session, robot, view, now, settings)
-
-
-def _next_leg(
-    session: Session, robot: Robot, view: MapView, now: datetime, settings: Settings
-) -> TripStart | TripNone:
     waiting = TripNone(retry_after_s=settings.retry_after_s)
-    trip = current_trip(session, robot)
+    trip = batch.trip_of(robot)
     if trip is not None:
         leg = current_leg(trip)
         if leg is not None and leg.status == "docking":
-            arrive(session=session, trip=trip, now=now)
-        apply_dwell(session=session, trip=trip, now=now, settings=settings, view=view)
+            change(batch, robot, lambda c: c.arrive(), now)
+        if dwell_over(current_leg(trip), now, settings.load_dwell_s, settings.receipt_dwell_s):
+            change(batch, robot, lambda c: c.apply_dwell(batch.view, settings), now)
         leg = current_leg(trip)
         if trip.status == "active":
             return _start_answer(trip, leg) if is_under_way(leg) else waiting
-    trip = assign(session=session, robot=robot, view=view, now=now)
+    trip = assign(batch=batch, robot=robot, now=now)
     leg = current_leg(trip) if trip else None
     return _start_answer(trip, leg) if is_under_way(leg) else waiting
 
 
-def assign(*, session: Session, robot: Robot, view: MapView, now: datetime) -> Trip | None:
-    """Gives the asking robot (locked by the caller) the queued delivery the matching gives it,
-    if any; never one taken. The matching is made once per session (a batch of robot calls:
-    its idle robots share it), and again for a robot it did not consider."""
-    matching = session.info.get(MATCHING)
-    if matching is None or (matching[0] is not None and robot.id not in matching[0]):
-        matching = session.info[MATCHING] = _matching(session, view)
-    delivery_id = matching[1].pop(robot.id, None)
+def assign(*, batch: Batch, robot: Row, now: datetime):
+    """Gives the asking robot (locked by the batch) the queued delivery the matching gives it,
+    if any; never one taken. The matching is made once per batch (its idle robots share it),
+    and again for a robot it did not consider."""
+    matching = batch.matching
+    if matching is None or (matching[0] is not None and robot["id"] not in matching[0]):
+        matching = batch.matching = _matching(batch)
+    delivery_id = matching[1].pop(robot["id"], None)
     if delivery_id is None:
         return None
-    connection = session.connection()
-    delivery = dispatch.claim_queued(connection, delivery_id)
+    delivery = delivery_rows.claim_queued(batch.connection, delivery_id)
     if delivery is None:  # taken meanwhile: the robot's next request is matched again
         return None
-    row = {column.name: getattr(robot, column.name) for column in Robot.__table__.c}
-    publish = functools.partial(events.publish, session)
-    trip_id = dispatch.start_trip(connection, row, delivery, view=view, now=now, publish=publish)
-    session.expire(robot)  # its row changed under the ORM
-    return session.get(Trip, trip_id, options=[selectinload(Trip.legs)])
+    events.write_log(batch.session)  # the log in order: the batch's entries, then the trip's
+    publish = functools.partial(events.publish, batch.session)
+    trip = dispatch.start_trip(batch.connection, robot, delivery, view=batch.view, now=now,
+                               publish=publish)  # fmt: skip
+    batch.trips[trip.id], batch.deliveries[delivery["id"]] = trip, delivery
+    return trip
 
 
-def _matching(session: Session, view: MapView) -> tuple[set[int] | None, dict[int, int]]:
+def _matching(batch: Batch) -> tuple[set[int] | None, dict[int, int]]:
     """The idle robots considered (None: all, with nothing queued), and the delivery each is
-    matched with (by robot)."""
-    events.flush(session)  # the robots' signs of life count: a robot back online is idle
-    connection = session.connection()
-    candidates = dispatch.queued(connection, view)
+    matched with (by robot). The batch's robots count as the batch has them (a robot back
+    online is idle)."""
+    candidates = dispatch.queued(batch.connection, batch.view)
     if not candidates:
         return None, {}
-    idle = dispatch.idle_robots(connection)
-    pairs = match(candidates, idle, view.topology.distance)
+    idle = dispatch.idle_robots(batch.connection, batch.robots.values())
+    pairs = match(candidates, idle, batch.view.topology.distance)
     return {r.id for r in idle}, {robot_id: delivery_id for delivery_id, robot_id in pairs}
 
 
-def dispatch_queue(*, session: Session, view: MapView, now: datetime) -> int:
-    """Assigns queued deliveries to idle robots at once (after a submission); returns how many.
-    Its stream messages go out with the session's commit, unless it fails."""
-    events.flush(session)
-    messages: list[tuple[str, dict]] = []
-    started = dispatch.dispatch_queue(
-        session.connection(),
-        view=view,
-        now=now,
-        publish=lambda kind, payload: messages.append((kind, payload)),
-    )
-    for kind, payload in messages:
-        events.publish(session, kind, payload)
-    return started
-
-
-def take_step(*, session: Session, trip: Trip | None, step: TripStep, now: datetime) -> None:
-    """Moves the trip on as a robot's report says (`server/domain/robot.py`), if it does."""
-    if step == "mark_moving":
-        mark_moving(session=session, trip=trip, now=now)
+def take_step(*, batch: Batch, robot: Row, step: TripStep, now: datetime) -> None:
+    """Moves the robot's trip on as its report says (`server/domain/robot.py`), if it does:
+    the pickup under way (once: while the delivery is assigned), or the robot arrived."""
+    trip = batch.trip_of(robot)
+    if step == "mark_moving" and batch.deliveries[trip.delivery_id]["status"] == "assigned":
+        change(batch, robot, lambda c: c.mark_moving(), now)
     elif step == "arrive":
-        arrive(session=session, trip=trip, now=now)
+        change(batch, robot, lambda c: c.arrive(), now)
 
 
-def mark_moving(*, session: Session, trip: Trip, now: datetime) -> None:
-    """The robot set off on its pickup leg: the delivery is being picked up (once)."""
-    delivery = session.get(Delivery, trip.delivery_id)
-    if delivery is not None and delivery.status == "assigned":
-        _change(session, trip, now, lambda change: change.mark_moving())
+def change(batch: Batch, robot: Row, transition: Transition, now: datetime) -> None:
+    """Runs a transition on the robot's trip as the batch holds it, and stores it."""
+    trip = batch.trip_of(robot)
+    events.write_log(batch.session)  # the log in order: the batch's entries, then the trip's
+    publish = functools.partial(events.publish, batch.session)
+    delivery = batch.deliveries[trip.delivery_id]
+    trip_change = TripChange(batch.connection, robot, delivery, trip, now=now, publish=publish)
+    transition(trip_change)
+    trip_change.store()
 
 
-def arrive(*, session: Session, trip: Trip, now: datetime) -> None:
-    """The robot docked at its leg's destination: wait for loading or receipt, or end the trip."""
-    _change(session, trip, now, lambda change: change.arrive())
-
-
-def loaded(*, session: Session, trip: Trip, now: datetime, view: MapView, source: str) -> None:
-    """The mail is aboard: the pickup leg ends and the delivery leg starts."""
-    _change(session, trip, now, lambda change: change.loaded(view, source))
-
-
-def received(
-    *, session: Session, trip: Trip, now: datetime, settings: Settings, view: MapView, source: str
-) -> None:
-    """The recipient has the mail: the delivery is done; the robot goes home or stays idle."""
-    _change(session, trip, now, lambda change: change.received(view, settings, source))
-
-
-def apply_dwell(
-    *, session: Session, trip: Trip, now: datetime, settings: Settings, view: MapView
-) -> None:
-    """In simulation, confirms loading or receipt once the configured dwell has passed."""
-    if dwell_over(current_leg(trip), now, settings.load_dwell_s, settings.receipt_dwell_s):
-        _change(session, trip, now, lambda change: change.apply_dwell(view, settings))
-
-
-def abort(*, session: Session, trip: Trip, now: datetime, reason: str) -> None:
-    """Aborts a trip before its end; the caller decides what becomes of the delivery."""
-    _change(session, trip, now, lambda change: change.finish("aborted", reason))
-
-
-def _change(
-    session: Session, trip: Trip, now: datetime, transition: Callable[[TripChange], None]
-) -> None:
-    """Runs a transition of `trip_change.py` on the trip's rows, after this session's own
-    changes are flushed; the session's objects of those rows are expired (they reload as
-    changed), the others (a batch's other robots) are left as they are."""
+def change_stored(session: Session, trip_id: int, transition: Transition, now: datetime) -> None:
+    """Runs a transition on a trip's stored rows, after this session's own changes are
+    flushed; the session's objects of those rows are expired (they reload as changed)."""
     events.flush(session)
     publish = functools.partial(events.publish, session)
-    change = TripChange.load(session.connection(), trip.id, now=now, publish=publish)
-    transition(change)
-    change.store()
-    rows = [(Robot, change.robot["id"]), (Trip, trip.id), (Delivery, change.delivery["id"])]
-    rows += [(Leg, leg.id) for leg in change.trip.legs if getattr(leg, "id", None) is not None]
+    trip_change = TripChange.load(session.connection(), trip_id, now=now, publish=publish)
+    transition(trip_change)
+    trip_change.store()
+    rows = [(Robot, trip_change.robot["id"]), (Trip, trip_id),
+            (Delivery, trip_change.delivery["id"])]  # fmt: skip
+    rows += [(Leg, leg.id) for leg in trip_change.trip.legs]
     for cls, row_id in rows:
         held = session.identity_map.get(session.identity_key(cls, row_id))
         if held is not None:
             session.expire(held)
 
 
-def requeue(*, session: Session, delivery: Delivery, now: datetime, reason: str) -> None:
-    """Puts undelivered mail back in the queue, with the reason."""
-    delivery.robot_id, delivery.trip_id = None, None
-    set_delivery_status(session, delivery, "queued", now=now, reason=reason)
+def loaded(*, session: Session, trip_id: int, now: datetime, view: MapView, source: str) -> None:
+    """The mail is aboard: the pickup leg ends and the delivery leg starts."""
+    change_stored(session, trip_id, lambda c: c.loaded(view, source), now)
 
 
-def current_trip(session: Session, robot: Robot) -> Trip | None:
-    """The robot's trip under way, if any."""
-    if robot.trip_id is None:
-        return None
-    return session.get(Trip, robot.trip_id, options=[selectinload(Trip.legs)])
+def received(*, session: Session, trip_id: int, now: datetime, settings: Settings,
+             view: MapView, source: str) -> None:  # fmt: skip
+    """The recipient has the mail: the delivery is done; the robot goes home or stays idle."""
+    change_stored(session, trip_id, lambda c: c.received(view, settings, source), now)
 
 
-def _start_answer(trip: Trip, leg: Leg) -> TripStart:
+def abort(*, session: Session, trip_id: int, now: datetime, reason: str) -> None:
+    """Aborts a trip before its end; the caller decides what becomes of the delivery."""
+    change_stored(session, trip_id, lambda c: c.finish("aborted", reason), now)
+
+
+def _start_answer(trip, leg) -> TripStart:
     return TripStart(trip_id=str(trip.id), leg=LegInfo(kind=leg.kind, to=leg.to_node))

@@ -10,7 +10,7 @@ import pytest
 from sqlalchemy import select, update
 
 from server.models import Delivery, Robot, Trip
-from server.services.dispatch import claim_queued
+from server.store.deliveries import claim_queued
 
 HOMES = ["B1", "B2", "B3", "B4", "B5"]
 BUILDINGS = ["Building 1", "Building 2", "Building 3", "Building 4", "Building 5"]

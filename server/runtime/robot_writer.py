@@ -1,13 +1,17 @@
 """The one writer of robots' calls: what arrives while a batch is written forms the next batch,
 written on one thread of its own (at most `MAX_BATCH` calls per transaction, beacons first in a
 transaction of their own, so that a robot waiting for its instruction does not also wait for
-the batch's heartbeats). The requests await their answers on the event loop."""
+the batch's heartbeats). The fleet's jobs (a submission and its assignment) are written one at
+a time on a second thread, so that neither waits for the other's transaction (on PostgreSQL;
+SQLite's one connection still takes them in turn). The requests await their answers on the
+event loop."""
 
 from __future__ import annotations
 
 import asyncio
 import logging
 from collections import Counter, deque
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
@@ -23,47 +27,26 @@ MAX_WAITING = 5_000  # calls queued at most; past it the server is overloaded (5
 
 
 class RobotWriter:
-    """Queues calls, writes them in batches on its thread, and answers each request."""
+    """Queues calls, writes them in batches on its threads, and answers each request."""
 
     def __init__(self, app: Any, *, max_waiting: int = MAX_WAITING) -> None:
         self._app, self._max_waiting = app, max_waiting
-        self._waiting: deque[tuple[Call, asyncio.Future]] = deque()
-        self._thread = ThreadPoolExecutor(1, thread_name_prefix="hermes-robots")
-        self._writing: asyncio.Task | None = None
+        self._lanes = {name: _Lane(name, self._write) for name in ("robots", "jobs")}
         self._closed = False
 
     async def run(self, call: Call) -> Any:
         """The call's answer once its batch is committed (its DomainError or the database's
         error is raised; Busy when too many calls wait already)."""
-        if self._closed or len(self._waiting) >= self._max_waiting:
+        lane = self._lanes["robots" if call.robot_id is not None else "jobs"]
+        if self._closed or len(lane.waiting) >= self._max_waiting:
             raise Busy("the server is busy; retry shortly")
-        future = asyncio.get_running_loop().create_future()
-        self._waiting.append((call, future))
-        if self._writing is None:
-            self._writing = asyncio.create_task(self._write_all())
-        return await future
+        return await lane.run(call)
 
     async def close(self) -> None:
-        """Answers what is queued, then stops the thread."""
+        """Answers what is queued, then stops the threads."""
         self._closed = True
-        if self._writing is not None:
-            await self._writing
-        self._thread.shutdown(wait=True)
-
-    async def _write_all(self) -> None:
-        """Writes batches until nothing waits; the loop runs while each one is written."""
-        loop = asyncio.get_running_loop()
-        try:
-            while self._waiting:
-                count = min(MAX_BATCH, len(self._waiting))
-                batch = [self._waiting.popleft() for _ in range(count)]
-                for part in parts(batch):
-                    if part:
-                        calls = [call for call, _future in part]
-                        outcomes = await loop.run_in_executor(self._thread, self._write, calls)
-                        _settle(part, outcomes)
-        finally:
-            self._writing = None
+        for lane in self._lanes.values():
+            await lane.close()
 
     def _write(self, calls: list[Call]) -> list[Any]:
         """The calls' outcomes; if the batch fails, each call alone (one robot's fault stays
@@ -87,6 +70,43 @@ class RobotWriter:
         state = self._app.state
         with state.session_factory() as session:
             return run_batch(session, state.map_cache, calls)
+
+
+class _Lane:
+    """One queue of calls and the thread that writes them, a batch at a time."""
+
+    def __init__(self, name: str, write: Callable[[list[Call]], list[Any]]) -> None:
+        self.waiting: deque[tuple[Call, asyncio.Future]] = deque()
+        self._write = write
+        self._thread = ThreadPoolExecutor(1, thread_name_prefix=f"hermes-{name}")
+        self._writing: asyncio.Task | None = None
+
+    async def run(self, call: Call) -> Any:
+        future = asyncio.get_running_loop().create_future()
+        self.waiting.append((call, future))
+        if self._writing is None:
+            self._writing = asyncio.create_task(self._write_all())
+        return await future
+
+    async def close(self) -> None:
+        if self._writing is not None:
+            await self._writing
+        self._thread.shutdown(wait=True)
+
+    async def _write_all(self) -> None:
+        """Writes batches until nothing waits; the loop runs while each one is written."""
+        loop = asyncio.get_running_loop()
+        try:
+            while self.waiting:
+                count = min(MAX_BATCH, len(self.waiting))
+                batch = [self.waiting.popleft() for _ in range(count)]
+                for part in parts(batch):
+                    if part:
+                        calls = [call for call, _future in part]
+                        outcomes = await loop.run_in_executor(self._thread, self._write, calls)
+                        _settle(part, outcomes)
+        finally:
+            self._writing = None
 
 
 def parts(batch: list[tuple[Call, Any]]) -> list[list]:

@@ -14,7 +14,7 @@ from server.services.dispatch import dispatch_queue
 from server.services.errors import Conflict, Invalid, NotFound
 from server.services.maps import MapView
 from server.services.request_keys import RequestKey
-from server.services.status import set_delivery_status
+from server.services.status import set_delivery_status, status_change
 from server.settings import Settings
 from server.store import deliveries as store
 from server.store import robots as robot_rows
@@ -45,9 +45,9 @@ def queue(*, session: Session, request: DeliveryCreate, view: MapView, now: date
     delivery = Delivery(
         **request.model_dump(),
         urgent=request.priority == "urgent",
-        status="queued",
+        **status_change("queued", None, now),
         created_at=now,
-        updated_at=now,
+        steps=[],  # new: nothing to load
     )
     store.add(session, delivery)
     set_delivery_status(session, delivery, "queued", now=now, source="staff")
@@ -69,7 +69,6 @@ def submit_and_dispatch(
     delivery = queue(session=session, request=request, view=view, now=now)
     if request_key is not None:
         request_key.keep(session, request, delivery, now)
-    session.commit()
     queued = delivery_read(delivery)
     dispatch(session=session, view=view, now=now)
     return queued

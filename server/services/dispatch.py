@@ -3,7 +3,8 @@ delivery's steps, the log and the stream messages, in a few statements per trip.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import functools
+from collections.abc import Callable, Iterable
 from datetime import datetime
 from types import SimpleNamespace
 from typing import Any
@@ -12,7 +13,7 @@ from sqlalchemy.engine import Connection
 
 from server.domain.assignment import IdleRobot, QueuedDelivery, match
 from server.services.maps import MapView
-from server.services.trip_change import Publish, TripChange
+from server.services.trip_change import Log, Publish, TripChange
 from server.store import deliveries as delivery_rows
 from server.store import robots as robot_rows
 
@@ -42,7 +43,12 @@ def idle_robots(connection: Connection, held: Iterable[dict[str, Any]] = ()) -> 
 
 
 def dispatch_queue(
-    connection: Connection, *, view: MapView, now: datetime, publish: Publish
+    connection: Connection,
+    *,
+    view: MapView,
+    now: datetime,
+    publish: Publish,
+    log: Log | None = None,
 ) -> int:
     """Assigns queued deliveries to idle robots at once (after a submission); returns how many.
 
@@ -50,7 +56,9 @@ def dispatch_queue(
     over, and the matching is made again without it, for a few rounds at most."""
     waiting, idle, started = queued(connection, view), idle_robots(connection), 0
     for _round in range(DISPATCH_ROUNDS):
-        busy, settled = _dispatch_round(connection, view, now, publish, waiting, idle)
+        start = functools.partial(start_trip, connection, view=view, now=now, publish=publish,
+                                  log=log)  # fmt: skip
+        busy, settled = _dispatch_round(connection, view, start, waiting, idle)
         started += sum(robot is not None for robot in settled.values())
         waiting = [d for d in waiting if d.id not in settled]
         idle = [r for r in idle if r.id not in busy and r.id not in settled.values()]
@@ -60,7 +68,7 @@ def dispatch_queue(
 
 
 def _dispatch_round(
-    connection: Connection, view: MapView, now: datetime, publish: Publish, waiting, idle
+    connection: Connection, view: MapView, start: Callable[..., Any], waiting, idle
 ) -> tuple[set[int], dict[int, int | None]]:
     """One matching: the robots found busy, and each delivery settled (its robot, or None if
     another transaction claimed it first)."""
@@ -74,7 +82,7 @@ def _dispatch_round(
         delivery = delivery_rows.claim_queued(connection, delivery_id)
         settled[delivery_id] = robot_id if delivery is not None else None
         if delivery is not None:
-            start_trip(connection, robot, delivery, view=view, now=now, publish=publish)
+            start(robot, delivery)
     return busy, settled
 
 
@@ -86,10 +94,12 @@ def start_trip(
     view: MapView,
     now: datetime,
     publish: Publish,
+    log: Log | None = None,
 ) -> SimpleNamespace:
     """Creates the trip (pickup leg started, delivery leg pending) for a locked idle robot and
     a claimed delivery, with its steps, log entries and stream messages; returns it."""
-    change = TripChange.create(connection, robot, delivery, view=view, now=now, publish=publish)
+    change = TripChange.create(connection, robot, delivery, view=view, now=now, publish=publish,
+                               log=log)  # fmt: skip
     change.delivery_status("assigned", reason=f"robot {robot['name']}")
     change.start_leg(change.trip.legs[0], view)
     change.publish_robot()

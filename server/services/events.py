@@ -32,6 +32,12 @@ def log(
     session.info.setdefault(LOG, []).append(entry)
 
 
+def log_entries(session: Session, entries: list[dict[str, Any]]) -> None:
+    """Appends entries made elsewhere (a trip's transitions), in order, to the session's log."""
+    if entries:
+        session.info.setdefault(LOG, []).extend(entries)
+
+
 def write_log(session: Session) -> None:
     """Writes the entries logged so far, in order (before SQL that logs entries of its own)."""
     entries = session.info.pop(LOG, None)

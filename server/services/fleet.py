@@ -47,9 +47,9 @@ def mark_offline(*, session: Session, now: datetime, timeout_s: float) -> int:
         trip = trips.get(robot["trip_id"])
         if trip is not None:
             reason = f"robot {robot['name']} went offline (no heartbeat for {timeout_s:g} s)"
-            events.write_log(session)  # the log in order: the robot's entry, then the trip's
             delivery = deliveries[trip.delivery_id]
-            change = TripChange(connection, robot, delivery, trip, now=now, publish=publish)
+            change = TripChange(connection, robot, delivery, trip, now=now, publish=publish,
+                                log=functools.partial(events.log_entries, session))  # fmt: skip
             change.finish("aborted", reason)
             if delivery["status"] not in FINAL:
                 change.requeue(reason)

@@ -27,16 +27,20 @@ from server.store import robots as robot_rows
 from server.store import trips as trip_rows
 
 Publish = Callable[[str, dict[str, Any]], None]  # a stream message queued for after commit
+Log = Callable[[list[dict[str, Any]]], None]  # log entries handed to the caller's log
 
 
 class TripChange:
     """One trip's rows, changed in memory, then stored (`store`) in one go."""
 
     def __init__(
-        self, connection: Connection, robot: dict, delivery: dict, trip: Any, *, now, publish
-    ) -> None:
+        self, connection: Connection, robot: dict, delivery: dict, trip: Any, *, now,
+        publish: Publish, log: Log | None = None,
+    ) -> None:  # fmt: skip
+        """`log` takes the entries when they are stored (else they are written at once)."""
         self.connection, self.robot, self.delivery, self.trip = connection, robot, delivery, trip
-        self.now, self.publish = now, publish
+        self.now, self.publish, self.log_to = now, publish, log
+        self.ended = False  # the trip's own row changes only when it ends
         self._steps: list[dict[str, Any]] | None = None  # read when a status first changes
         self.new_steps: list[dict[str, Any]] = []
         self.entries: list[dict[str, Any]] = []
@@ -51,8 +55,9 @@ class TripChange:
 
     @classmethod
     def create(
-        cls, connection: Connection, robot: dict, delivery: dict, *, view: MapView, now, publish
-    ):
+        cls, connection: Connection, robot: dict, delivery: dict, *, view: MapView, now,
+        publish: Publish, log: Log | None = None,
+    ):  # fmt: skip
         """A new trip of the robot (idle, locked) for the delivery (claimed): its pickup and
         delivery legs pending, the robot and the delivery assigned to it (in memory)."""
         values = {"robot_id": robot["id"], "delivery_id": delivery["id"], "status": "active"}
@@ -66,7 +71,7 @@ class TripChange:
         )
         robot["trip_id"] = trip_id
         delivery.update(robot_id=robot["id"], trip_id=trip_id)
-        return cls(connection, robot, delivery, trip, now=now, publish=publish)
+        return cls(connection, robot, delivery, trip, now=now, publish=publish, log=log)
 
     # -- the transitions (as the trip's statuses in docs/protocol.md) --
 
@@ -150,6 +155,7 @@ class TripChange:
     def finish(self, status: str, reason: str | None = None) -> None:
         """Ends the trip (done or aborted); its robot is free again."""
         self.trip.status, self.trip.ended_at, self.trip.reason = status, self.now, reason
+        self.ended = True
         if self.robot["trip_id"] == self.trip.id:
             self.robot["trip_id"] = None
             self.publish_robot()
@@ -195,8 +201,11 @@ class TripChange:
 
     def store(self) -> None:
         """Writes the legs, the trip, the robot, the delivery, its new steps and the log."""
-        trip_rows.write(self.connection, self.trip)
+        trip_rows.write(self.connection, self.trip, ended=self.ended)
         robot_rows.set_trip(self.connection, self.robot)
         delivery_rows.write(self.connection, self.delivery, self.new_steps)
-        log_rows.append(self.connection, self.entries)
+        if self.log_to is not None:
+            self.log_to(self.entries)
+        else:
+            log_rows.append(self.connection, self.entries)
         self.new_steps, self.entries = [], []

@@ -61,10 +61,9 @@ def assign(*, batch: Batch, robot: Row, now: datetime):
     delivery = delivery_rows.claim_queued(batch.connection, delivery_id)
     if delivery is None:  # taken meanwhile: the robot's next request is matched again
         return None
-    events.write_log(batch.session)  # the log in order: the batch's entries, then the trip's
-    publish = functools.partial(events.publish, batch.session)
+    publish, log = _outbox(batch.session)
     trip = dispatch.start_trip(batch.connection, robot, delivery, view=batch.view, now=now,
-                               publish=publish)  # fmt: skip
+                               publish=publish, log=log)  # fmt: skip
     batch.trips[trip.id], batch.deliveries[delivery["id"]] = trip, delivery
     return trip
 
@@ -94,12 +93,18 @@ def take_step(*, batch: Batch, robot: Row, step: TripStep, now: datetime) -> Non
 def change(batch: Batch, robot: Row, transition: Transition, now: datetime) -> None:
     """Runs a transition on the robot's trip as the batch holds it, and stores it."""
     trip = batch.trip_of(robot)
-    events.write_log(batch.session)  # the log in order: the batch's entries, then the trip's
-    publish = functools.partial(events.publish, batch.session)
+    publish, log = _outbox(batch.session)
     delivery = batch.deliveries[trip.delivery_id]
-    trip_change = TripChange(batch.connection, robot, delivery, trip, now=now, publish=publish)
+    trip_change = TripChange(batch.connection, robot, delivery, trip, now=now, publish=publish,
+                             log=log)  # fmt: skip
     transition(trip_change)
     trip_change.store()
+
+
+def _outbox(session: Session):
+    """Where a trip change of this session sends its stream messages and its log entries."""
+    return (functools.partial(events.publish, session),
+            functools.partial(events.log_entries, session))  # fmt: skip
 
 
 def change_stored(session: Session, trip_id: int, transition: Transition, now: datetime) -> None:

@@ -48,8 +48,9 @@ def new_leg(trip_id: int, seq: int, kind: str, node: str) -> SimpleNamespace:
                            done_at=None)  # fmt: skip
 
 
-def write(connection: Connection, trip: SimpleNamespace) -> None:
-    """Writes the trip's status and its legs (the new ones inserted, with their ids)."""
+def write(connection: Connection, trip: SimpleNamespace, *, ended: bool) -> None:
+    """Writes the trip's legs (the new ones inserted, with their ids), and its status if it
+    `ended`."""
     new = [leg for leg in trip.legs if leg.id is None]
     old = [leg for leg in trip.legs if leg.id is not None]
     if new:
@@ -59,8 +60,9 @@ def write(connection: Connection, trip: SimpleNamespace) -> None:
             leg.id = leg_id
     if old:
         write_legs(connection, old)
-    values = {name: getattr(trip, name) for name in TRIP_FIELDS}
-    connection.execute(update(TRIPS).where(TRIPS.c.id == trip.id).values(**values))
+    if ended:
+        values = {name: getattr(trip, name) for name in TRIP_FIELDS}
+        connection.execute(update(TRIPS).where(TRIPS.c.id == trip.id).values(**values))
 
 
 def write_legs(connection: Connection, legs: list[SimpleNamespace]) -> None:

@@ -36,6 +36,7 @@ def mark_offline(*, session: Session, now: datetime, timeout_s: float) -> int:
     """Marks robots silent for longer than the timeout offline and requeues their mail."""
     connection = session.connection()
     silent = robot_rows.lock_silent(connection, now - timedelta(seconds=timeout_s))
+    loaded = {robot["id"]: dict(robot) for robot in silent}
     trips = trip_rows.load(connection, {r["trip_id"] for r in silent if r["trip_id"]})
     deliveries = delivery_rows.rows(connection, {trip.delivery_id for trip in trips.values()})
     publish = functools.partial(events.publish, session)
@@ -55,7 +56,7 @@ def mark_offline(*, session: Session, now: datetime, timeout_s: float) -> int:
                 change.requeue(reason)
             change.store()
         events.publish(session, "robot", robot_row_message(robot))
-    robot_rows.write_state(connection, silent)
+    robot_rows.write_state(connection, silent, loaded)
     return len(silent)
 
 

@@ -49,6 +49,7 @@ class Batch:
     robots: dict[int, Row]
     trips: dict[int, SimpleNamespace]
     deliveries: dict[int, Row]
+    loaded: dict[int, Row] = field(default_factory=dict)  # the robots' rows as loaded
     matching: Any = None  # the queued deliveries matched with idle robots, made once
 
     @property
@@ -69,7 +70,7 @@ def run_batch(session: Session, map_cache: MapCache, calls: list[Call]) -> list[
     batch = load(session, view, {c.robot_id for c in calls if c.robot_id is not None})
     heard: dict[int, Row] = {}
     outcomes = [_apply(batch, call, heard) for call in calls]
-    robot_rows.write_state(batch.connection, list(heard.values()))
+    robot_rows.write_state(batch.connection, list(heard.values()), batch.loaded)
     session.commit()
     return outcomes
 
@@ -81,7 +82,8 @@ def load(session: Session, view: MapView, ids: set[int]) -> Batch:
     found = robot_rows.lock(connection, ids)
     trips = trip_rows.load(connection, {r["trip_id"] for r in found.values() if r["trip_id"]})
     deliveries = delivery_rows.rows(connection, {trip.delivery_id for trip in trips.values()})
-    return Batch(session, view, found, trips, deliveries)
+    loaded = {robot_id: dict(row) for robot_id, row in found.items()}
+    return Batch(session, view, found, trips, deliveries, loaded)
 
 
 def _apply(batch: Batch, call: Call, heard: dict[int, Row]) -> Any:

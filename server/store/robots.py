@@ -3,6 +3,7 @@ written back for a whole batch in one statement."""
 
 from __future__ import annotations
 
+import functools
 from datetime import datetime
 from typing import Any
 
@@ -16,26 +17,36 @@ ROBOTS = Robot.__table__
 Row = dict[str, Any]  # a robot's columns by name
 STATE = ("online", "last_seen_at", "layer", "battery", "docked", "last_beacon",
          "previous_beacon", "pose_x", "pose_y", "pose_yaw", "trip_id")  # fmt: skip
-_WRITE_STATE = (
-    update(ROBOTS)
-    .where(ROBOTS.c.id == bindparam("p_id"))
-    .values({name: bindparam(f"p_{name}", type_=ROBOTS.c[name].type) for name in STATE})
-)
 
 
 def lock(connection: Connection, ids: set[int]) -> dict[int, Row]:
-    """The robots' rows, locked, by id."""
+    """The robots' rows, locked, by id (each a dict the caller may change, and compare with
+    `dict(row)` kept as loaded)."""
     if not ids:
         return {}
     query = select(ROBOTS).where(ROBOTS.c.id.in_(ids)).order_by(ROBOTS.c.id).with_for_update()
     return {row["id"]: dict(row) for row in connection.execute(query).mappings()}
 
 
-def write_state(connection: Connection, rows: list[Row]) -> None:
-    """Writes the robots' state columns (one statement for all of them)."""
-    if rows:
-        params = [{f"p_{name}": row[name] for name in ("id", *STATE)} for row in rows]
-        connection.execute(_WRITE_STATE, params)
+def write_state(connection: Connection, rows: list[Row], loaded: dict[int, Row]) -> None:
+    """Writes the state columns that changed since the rows were `loaded` (by id): one
+    statement for all the robots whose same columns changed (a heartbeat: its time alone)."""
+    changed: dict[tuple[str, ...], list[dict[str, Any]]] = {}
+    for row in rows:
+        before = loaded[row["id"]]
+        names = tuple(name for name in STATE if row[name] != before[name])
+        if names:
+            params = {f"p_{name}": row[name] for name in names}
+            changed.setdefault(names, []).append({"p_id": row["id"], **params})
+    for names, params in changed.items():
+        connection.execute(_write_state(names), params)
+
+
+@functools.cache
+def _write_state(names: tuple[str, ...]) -> Any:
+    """The UPDATE of these state columns, by robot id."""
+    values = {name: bindparam(f"p_{name}", type_=ROBOTS.c[name].type) for name in names}
+    return update(ROBOTS).where(ROBOTS.c.id == bindparam("p_id")).values(values)
 
 
 def set_trip(connection: Connection, row: Row) -> None:

@@ -11,11 +11,10 @@ from typing import Any, get_args
 
 import anyio.from_thread
 from fastapi import Request, Response
-from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from server.deps import SESSION_COOKIE
-from server.models import Event, Trip
+from server.models import Event
 from server.routes.maps import get_map as map_route
 from server.routes.session import guarded_sign_in
 from server.routes.session import set_session_cookie as session_cookie
@@ -37,6 +36,8 @@ from server.services.deliveries import CANCELLABLE
 from server.services.errors import DomainError, Invalid, NotFound
 from server.services.request_keys import RequestKey
 from server.services.robot_calls import Call
+from server.store import events as log_rows
+from server.store import trips as trip_rows
 
 __all__ = ["CANCELLABLE", "DomainError", "Invalid", "NotFound", "STATUSES", "PRIORITIES"]
 
@@ -155,26 +156,17 @@ def trips_of(session: Session, trip_ids: list[str]) -> dict[str, TripRead]:
     ids = [int(t) for t in trip_ids if t is not None]
     if not ids:
         return {}
-    rows = session.scalars(select(Trip).where(Trip.id.in_(ids)))
-    return {str(t.id): trip_read(t) for t in rows}
+    return {str(t.id): trip_read(t) for t in trip_rows.by_ids(session, ids)}
 
 
 def robot_events(session: Session, robot_id: int, limit: int = 40) -> list[Event]:
     """The robot's latest entries in the event log, newest first."""
-    query = (
-        select(Event).where(Event.robot_id == robot_id).order_by(Event.id.desc()).limit(limit)
-    )
-    return list(session.scalars(query))
+    return log_rows.latest(session, robot_id, limit)
 
 
 def robot_mind(session: Session, robot_id: int) -> dict[str, Any] | None:
     """The `mind` summary of the robot's latest state report, if its client sends one."""
-    data = session.scalar(
-        select(Event.data)
-        .where(Event.robot_id == robot_id, Event.kind == "state")
-        .order_by(Event.id.desc())
-        .limit(1)
-    )
+    data = log_rows.latest_data(session, robot_id, "state")
     mind = (data or {}).get("mind")
     return mind if isinstance(mind, dict) else None
 

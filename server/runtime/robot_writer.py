@@ -82,6 +82,7 @@ class _Lane:
         self._writing: asyncio.Task | None = None
 
     async def run(self, call: Call) -> Any:
+        """The call's outcome, once the batch it joins is written."""
         future = asyncio.get_running_loop().create_future()
         self.waiting.append((call, future))
         if self._writing is None:
@@ -89,6 +90,7 @@ class _Lane:
         return await future
 
     async def close(self) -> None:
+        """Writes what is queued, then stops the thread."""
         if self._writing is not None:
             await self._writing
         self._thread.shutdown(wait=True)

@@ -54,6 +54,7 @@ class Batch:
 
     @property
     def connection(self) -> Connection:
+        """The batch's connection (its transaction)."""
         return self.session.connection()
 
     def trip_of(self, robot: Row) -> SimpleNamespace | None:

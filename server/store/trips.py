@@ -9,6 +9,7 @@ from typing import Any
 
 from sqlalchemy import bindparam, insert, select, update
 from sqlalchemy.engine import Connection
+from sqlalchemy.orm import Session
 
 from server.models import Leg, Trip
 
@@ -85,3 +86,8 @@ def due_dwells(connection: Connection, kind: str, arrived_by: datetime) -> list[
         )
     )
     return [(trip_id, robot_id) for trip_id, robot_id in rows]
+
+
+def by_ids(session: Session, ids: list[int]) -> list[Trip]:
+    """The trips with these ids, with their legs."""
+    return list(session.scalars(select(Trip).where(Trip.id.in_(ids))))

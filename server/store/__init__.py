@@ -1,1 +1,2 @@
-"""The SQL of the services: queries and statements over the server's tables."""
+"""The only SQL of the server: one module per table or aggregate, plain statements that run on
+SQLite and PostgreSQL alike (the services load, apply a rule, store here, and commit once)."""

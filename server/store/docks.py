@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from datetime import datetime
-
-from sqlalchemy import insert, select, text
+from sqlalchemy import select, text
 from sqlalchemy.engine import Connection
 
 from server.domain.docks import Place, free_for
 from server.domain.trip import UNDER_WAY
-from server.models import Leg, Robot, Trip
+from server.models import Leg, Robot
 
-_ROBOTS, _LEGS, _TRIPS = Robot.__table__, Leg.__table__, Trip.__table__
+_ROBOTS, _LEGS = Robot.__table__, Leg.__table__
 CURRENT = (*UNDER_WAY, "arrived")  # a leg that ends at its dock holds it until it is done
 LEG_START_LOCK = 0x48455244  # PostgreSQL's advisory lock around every leg start ("HERD")
 
@@ -89,8 +87,3 @@ def held_by_others(connection: Connection, dock: str, robot_id: int) -> bool:
         connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": LEG_START_LOCK})
     return not free_for(dock, robot_id, {dock: holders_of(connection, dock)})
 
-
-def insert_trip(connection: Connection, robot_id: int, now: datetime) -> int:
-    """A new active trip of the robot that carries no delivery (repositioning); its id."""
-    values = {"robot_id": robot_id, "delivery_id": None, "status": "active", "created_at": now}
-    return connection.execute(insert(_TRIPS).values(**values).returning(_TRIPS.c.id)).scalar_one()

@@ -133,7 +133,8 @@ class TripChange:
         self.delivery_status("delivered", source=source)
         home = self.robot["home"]
         if settings.return_to_dock and home and home != leg.to_node:
-            self.trip.legs.append(trip_rows.new_leg(self.trip.id, len(self.trip.legs), "return", home))
+            seq = len(self.trip.legs)  # after a repositioning leg, if the trip had one
+            self.trip.legs.append(trip_rows.new_leg(self.trip.id, seq, "return", home))
             self.start_leg(self.trip.legs[-1], view)
         else:
             self.finish("done")

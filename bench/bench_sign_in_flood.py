@@ -51,9 +51,10 @@ def parse_args() -> argparse.Namespace:
         help="addresses the flood comes from (X-Forwarded-For, which the server trusts from "
         "127.0.0.1): 1 meets the per-address limit at once, many reach the password check",
     )
-    add("--call", choices=["sign-in", "unauthenticated"], default="sign-in",
-        help="what the flood posts: wrong passwords, or (a control) a call without credentials "
-        "that fails as fast (`GET /api/v1/map`, 401)")  # fmt: skip
+    add("--call", choices=["sign-in", "malformed", "unauthenticated"], default="sign-in",
+        help="what the flood posts: wrong passwords; or, as controls, the same sign-in call "
+        "with a body FastAPI refuses (422, no password check, no limiter), or a call without "
+        "credentials refused before the app (`GET /api/v1/map`, 401)")  # fmt: skip
     add("--phase", type=float, default=6.0, help="seconds per phase (default 6)")
     add("--rounds", type=int, default=3, help="quiet/flood rounds (default 3)")
     add("--seed", type=int, default=7)
@@ -171,6 +172,8 @@ async def flood(args: argparse.Namespace) -> dict:
                 forwarded = f"10.{i >> 16 & 255}.{i >> 8 & 255}.{i & 255}"
                 headers = {"X-Forwarded-For": forwarded} if args.addresses > 1 else {}
                 body = {"name": name, "password": secrets.token_urlsafe(12)}
+                if args.call == "malformed":
+                    body = {"name": name}  # no password: 422 from the route's validation
                 if args.call == "unauthenticated":
                     answer = await client.get("/api/v1/map", headers=headers)
                 else:

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
 import secrets
+import threading
+from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timedelta
 
 from argon2 import PasswordHasher
@@ -20,6 +24,19 @@ from server.store import staff as store
 _HASHER = PasswordHasher()
 # checked when no user has the name given, so that an unknown name costs what a wrong password does
 _UNKNOWN_USER_HASH = _HASHER.hash(secrets.token_urlsafe(16))
+LOWEST_PRIORITY = 19  # the nice value of the thread that checks passwords
+
+
+def _lower_priority() -> None:
+    """Makes the calling thread the scheduler's last choice (Linux schedules threads one by
+    one; elsewhere the thread keeps the process's priority)."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), LOWEST_PRIORITY)
+
+
+# every password check runs here: one at a time, at the lowest priority, so that a flood of
+# sign-in attempts takes only the processor time the robots' calls leave (argon2 releases the GIL)
+_CHECKER = ThreadPoolExecutor(1, thread_name_prefix="password-check", initializer=_lower_priority)
 
 
 def new_secret(prefix: str) -> str:
@@ -62,6 +79,7 @@ def sign_in(
     """Checks a password and opens a session; returns the user and the session secret."""
     user = store.user_named(session, name)
     password_hash = user.password_hash if user is not None else _UNKNOWN_USER_HASH
+    session.rollback()  # the read ends: no connection is held while the password is checked
     if not _password_matches(password_hash, password) or user is None:
         raise Unauthenticated("wrong name or password", field="password")
     token = new_secret("hs")
@@ -108,6 +126,11 @@ def require_admin(principal: Principal) -> None:
 
 
 def _password_matches(password_hash: str, password: str) -> bool:
+    """Whether the password is the hash's, checked on the password-check thread."""
+    return _CHECKER.submit(_verify, password_hash, password).result()
+
+
+def _verify(password_hash: str, password: str) -> bool:
     try:
         return _HASHER.verify(password_hash, password)
     except (VerificationError, InvalidHashError):

@@ -4,7 +4,9 @@ failed attempts per name and per address are held back (429 with `Retry-After`).
 from __future__ import annotations
 
 import asyncio
+import os
 import stat
+import threading
 
 import httpx
 from argon2 import PasswordHasher
@@ -41,6 +43,42 @@ async def test_an_unknown_name_is_checked_against_a_hash_like_a_real_one(hermes,
     assert (await sign_in(hermes, name="ann")).status_code == 401
     unknown, known = checked
     assert unknown.rsplit("$", 2)[0] == known.rsplit("$", 2)[0]  # same algorithm and cost
+
+
+async def test_passwords_are_checked_on_one_thread_at_the_lowest_priority(hermes, monkeypatch):
+    add_user(hermes)
+    threads = []
+    verify = PasswordHasher.verify
+
+    def spy(self, password_hash, password):
+        native = threading.get_native_id()
+        nice = os.getpriority(os.PRIO_PROCESS, native)
+        threads.append((threading.current_thread().name, native, nice))
+        return verify(self, password_hash, password)
+
+    monkeypatch.setattr(PasswordHasher, "verify", spy)
+    assert (await sign_in(hermes, name="nobody")).status_code == 401
+    assert (await sign_in(hermes, password="correct horse")).status_code == 200
+    (name, native, nice), again = threads
+    assert again == (name, native, nice)  # the same thread both times
+    assert name.startswith("password-check") and native != threading.get_native_id()
+    assert nice == 19  # the scheduler's last choice: the robots' threads come first
+
+
+async def test_no_database_connection_is_held_while_a_password_is_checked(hermes, monkeypatch):
+    add_user(hermes)
+    held = []
+    verify = PasswordHasher.verify
+
+    def spy(self, password_hash, password):
+        held.append(hermes.app.state.engine.pool.checkedout())
+        return verify(self, password_hash, password)
+
+    monkeypatch.setattr(PasswordHasher, "verify", spy)
+    assert (await sign_in(hermes, name="nobody")).status_code == 401
+    assert (await sign_in(hermes)).status_code == 401
+    assert (await sign_in(hermes, password="correct horse")).status_code == 200
+    assert held == [0, 0, 0]  # SQLite has one connection: the robots' writer needs it meanwhile
 
 
 async def test_failed_attempts_on_a_name_back_off_with_retry_after(hermes):

@@ -59,7 +59,7 @@ def dispatch_queue(
     for _round in range(DISPATCH_ROUNDS):
         start = functools.partial(start_trip, connection, view=view, now=now, publish=publish,
                                   log=log)  # fmt: skip
-        rule = docks.pickup_rule(connection, view, idle)  # the docks held now
+        rule = docks.pickup_rule(docks.fleet_holds(connection, view)[1], idle)  # held now
         busy, settled = _dispatch_round(connection, view, start, waiting, idle, rule)
         started += sum(robot is not None for robot in settled.values())
         waiting = [d for d in waiting if d.id not in settled]

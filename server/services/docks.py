@@ -44,9 +44,18 @@ def fleet_holds(connection: Connection, view: MapView) -> tuple[list[Place], Hol
     return places, holders(places, docks_of(view.topology.nodes))
 
 
-def pickup_rule(connection: Connection, view: MapView, idle: Iterable[Any]) -> PickupRule:
+def batch_fleet(batch: Batch) -> tuple[list[Place], Holds]:
+    """`fleet_holds` as a batch of robot calls sees it: its robots' state written first, read
+    once for the batch's many waiting robots, again after a trip of the batch changes
+    (`trips.change` forgets it)."""
+    if batch.fleet is None:
+        batch.write_robots()
+        batch.fleet = fleet_holds(batch.connection, batch.view)
+    return batch.fleet
+
+
+def pickup_rule(holds: Holds, idle: Iterable[Any]) -> PickupRule:
     """The dock rule for one matching of queued deliveries with these idle robots."""
-    _places, holds = fleet_holds(connection, view)
     return PickupRule(holds, (robot.id for robot in idle))
 
 
@@ -59,8 +68,7 @@ def go_on(
     if waiting is None:
         return TripNone(retry_after_s=settings.retry_after_s)
     view = batch.view
-    batch.write_robots()  # the rule reads the whole fleet
-    places, holds = fleet_holds(batch.connection, view)
+    places, holds = batch_fleet(batch)
     if free_for(waiting.to_node, robot["id"], holds):
         trips.change(batch, robot, lambda c: c.start_leg(waiting, view), now)
     elif must_make_way(robot["id"], places, holds):
@@ -81,10 +89,9 @@ def make_way(*, batch: Batch, robot: Row, now: datetime) -> Any:
     here, view, connection = robot["last_beacon"], batch.view, batch.connection
     if here not in _all(view):
         return None
-    batch.write_robots()  # the rule reads the whole fleet
     if not store.pending_to(connection, here, robot["id"]):
         return None
-    places, holds = fleet_holds(connection, view)
+    places, holds = batch_fleet(batch)
     dock = refuge(here, holds, places, _all(view), view.topology.distance)
     if dock is None or not must_make_way(robot["id"], places, holds):
         return None
@@ -92,7 +99,7 @@ def make_way(*, batch: Batch, robot: Row, now: datetime) -> Any:
     trip_id = trip_rows.create(connection, {**values, "created_at": now})
     trip = SimpleNamespace(id=trip_id, **values, reason=None, created_at=now, ended_at=None,
                            legs=[])  # fmt: skip
-    robot["trip_id"], batch.trips[trip_id] = trip_id, trip
+    robot["trip_id"], batch.trips[trip_id], batch.fleet = trip_id, trip, None
     change = TripChange(connection, robot, None, trip, now=now,
                         publish=functools.partial(events.publish, batch.session),
                         log=functools.partial(events.log_entries, batch.session))  # fmt: skip

@@ -51,6 +51,7 @@ class Batch:
     deliveries: dict[int, Row]
     loaded: dict[int, Row] = field(default_factory=dict)  # the robots' rows as loaded
     matching: Any = None  # the queued deliveries matched with idle robots, made once
+    fleet: Any = None  # the dock rule's view of the fleet, read once (`docks.batch_fleet`)
 
     @property
     def connection(self) -> Connection:

@@ -33,13 +33,13 @@ Transition = Callable[[TripChange], None]
 def request_trip(*, batch: Batch, robot: Row, now: datetime, settings: Settings):
     """The robot's next leg: the one under way, the next one once it may start, or a new trip."""
     waiting = TripNone(retry_after_s=settings.retry_after_s)
-    batch.write_robots()  # a leg about to start asks who holds its dock (the dock rule)
     trip = batch.trip_of(robot)
     if trip is not None:
         leg = current_leg(trip)
         if leg is not None and leg.status == "docking":
             change(batch, robot, lambda c: c.arrive(), now)
         if dwell_over(current_leg(trip), now, settings.load_dwell_s, settings.receipt_dwell_s):
+            batch.write_robots()  # the next leg asks who holds its dock (the dock rule)
             change(batch, robot, lambda c: c.apply_dwell(batch.view, settings), now)
         leg = current_leg(trip)
         if trip.status == "active" and leg is None:  # its next leg waits for its dock
@@ -69,6 +69,7 @@ def assign(*, batch: Batch, robot: Row, now: datetime):
     trip = dispatch.start_trip(batch.connection, robot, delivery, view=batch.view, now=now,
                                publish=publish, log=log)  # fmt: skip
     batch.trips[trip.id], batch.deliveries[delivery["id"]] = trip, delivery
+    batch.fleet = None  # the dock rule's view of the fleet changed
     return trip
 
 
@@ -80,8 +81,7 @@ def _matching(batch: Batch) -> tuple[set[int] | None, dict[int, int]]:
     if not candidates:
         return None, {}
     idle = dispatch.idle_robots(batch.connection, batch.robots.values())
-    batch.write_robots()  # the dock rule reads the whole fleet
-    rule = docks.pickup_rule(batch.connection, batch.view, idle)
+    rule = docks.pickup_rule(docks.batch_fleet(batch)[1], idle)
     pairs = match(candidates, idle, batch.view.topology.distance, rule)
     return {r.id for r in idle}, {robot_id: delivery_id for delivery_id, robot_id in pairs}
 
@@ -108,6 +108,7 @@ def change(batch: Batch, robot: Row, transition: Transition, now: datetime) -> N
                              log=log)  # fmt: skip
     transition(trip_change)
     trip_change.store()
+    batch.fleet = None  # the dock rule's view of the fleet may have changed
 
 
 def _outbox(session: Session):

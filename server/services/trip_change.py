@@ -16,6 +16,7 @@ from typing import Any
 
 from sqlalchemy.engine import Connection
 
+from server.domain.docks import free_for, holders
 from server.domain.trip import current_leg, dwell_over
 from server.schemas import delivery_read, robot_row_message, trip_read
 from server.services.maps import MapView
@@ -83,7 +84,9 @@ class TripChange:
     def start_leg(self, leg: Any, view: MapView) -> None:
         """Starts a leg from where the robot is; a robot already at its dock arrives at once.
         A leg to a dock another robot holds waits, pending (`server/services/docks.py`)."""
-        if dock_rows.held_by_others(self.connection, leg.to_node, self.robot["id"]):
+        dock_rows.lock_leg_starts(self.connection)
+        holds = holders(dock_rows.places(self.connection), {leg.to_node})
+        if not free_for(leg.to_node, self.robot["id"], holds):
             self.log("leg_waiting", {"kind": leg.kind, "to": leg.to_node, "reason": "dock held"})
             return self.publish_trip()
         leg.status, leg.started_at = "active", self.now

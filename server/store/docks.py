@@ -5,7 +5,7 @@ from __future__ import annotations
 from sqlalchemy import select, text
 from sqlalchemy.engine import Connection
 
-from server.domain.docks import Place, free_for
+from server.domain.docks import Place
 from server.domain.trip import UNDER_WAY
 from server.models import Leg, Robot
 
@@ -47,18 +47,6 @@ def places(connection: Connection) -> list[Place]:
     ]
 
 
-def holders_of(connection: Connection, dock: str) -> set[int]:
-    """The online robots holding `dock`: at it, or on a current leg that ends there."""
-    at = select(_ROBOTS.c.id).where(_ROBOTS.c.online.is_(True), _ROBOTS.c.last_beacon == dock)
-    bound = (
-        select(_ROBOTS.c.id)
-        .join(_LEGS, _LEGS.c.trip_id == _ROBOTS.c.trip_id)
-        .where(_ROBOTS.c.online.is_(True), _LEGS.c.to_node == dock, _LEGS.c.status.in_(CURRENT))
-    )
-    found = connection.execute(at.union(bound)).scalars()
-    return set(found)
-
-
 def pending_to(connection: Connection, dock: str, robot_id: int) -> bool:
     """Whether another online robot's trip has a leg to `dock` not started yet (one small
     query: an idle robot asks it before the dock rule looks at the whole fleet)."""
@@ -76,14 +64,10 @@ def pending_to(connection: Connection, dock: str, robot_id: int) -> bool:
     return found is not None
 
 
-def held_by_others(connection: Connection, dock: str, robot_id: int) -> bool:
-    """Whether a robot other than `robot_id` holds `dock` (a leg towards it must wait).
-
-    Every leg starts after this check. On PostgreSQL it first takes a transaction-wide advisory
-    lock, so that two transactions (a robots' batch, the sweep, a staff call) never both find a
-    dock free and start legs towards it; each sees the legs the one before it committed. SQLite
-    has one writer at a time already."""
+def lock_leg_starts(connection: Connection) -> None:
+    """Every leg starts under this lock: on PostgreSQL a transaction-wide advisory lock, so that
+    two transactions (a robots' batch, the sweep, a staff call) never both find a dock free and
+    start legs towards it; each sees the legs the one before it committed. SQLite has one
+    writer at a time already."""
     if connection.dialect.name == "postgresql":
         connection.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": LEG_START_LOCK})
-    return not free_for(dock, robot_id, {dock: holders_of(connection, dock)})
-
